@@ -73,22 +73,30 @@ def temperature_space(msh, space: str = DEFAULT_SPACE) -> fem.FunctionSpace:
 
 class HeatIntegrator(ThetaMethod):
     """Theta-method state of T that also keeps the configuration r_n of the last step, for
-    the heat load at t_n (Eq. 68)."""
+    the heat load at t_n (Eq. 68), and the values at t_n of time-dependent load constants:
+    ``loads`` pairs (value at t_{n+1}, value at t_n) are rolled when a step is accepted."""
 
     def __init__(self, T: fem.Function, theta: float, r: fem.Function) -> None:
         super().__init__(T, theta)
         self.r = r
         self.r_n = fem.Function(r.function_space)
         self.r_n.x.array[:] = r.x.array
+        self.loads: list[tuple[fem.Constant, fem.Constant]] = []
+
+    def _roll_loads(self) -> None:
+        for new, old in self.loads:
+            old.value = new.value
 
     def set_initial(self) -> None:
-        """Current T and r as the state at t0."""
+        """Current T, r and loads as the state at t0."""
         self.p_n.x.array[:] = self.p.x.array
         self.r_n.x.array[:] = self.r.x.array
+        self._roll_loads()
 
     def update(self) -> None:
         super().update()
         self.r_n.x.array[:] = self.r.x.array
+        self._roll_loads()
 
 
 class ThermalPlate:
@@ -98,6 +106,11 @@ class ThermalPlate:
     equation is then algebraic and enforced at t_{n+1}). ``prescribed_top/bottom``: absorbed
     fluxes independent of the geometry (W/m^2); ``source``: Q_T (W/m^3);
     ``ambient_temperature``: T_a of the emission (K). ``shadow`` (c_s) is a Q1 field, 1.
+
+    Time-dependent loads (an eclipse, a varying flux): set ``solar_flux``, ``prescribed_top``,
+    ``prescribed_bottom`` or ``source`` (``fem.Constant``, the values at t_{n+1}) in the
+    simulation's ``before_step(t_new)``; the load at t_n of the theta-method keeps the value
+    of the last accepted step (``HeatIntegrator.loads``).
     """
 
     def __init__(self, plate: Plate, material: ThermalMaterial, model: str = "rftc",
@@ -131,6 +144,9 @@ class ThermalPlate:
         self.prescribed_top = fem.Constant(msh, float(prescribed_top))
         self.prescribed_bottom = fem.Constant(msh, float(prescribed_bottom))
         self.source = fem.Constant(msh, float(source))
+        loads = (self.solar_flux, self.prescribed_top, self.prescribed_bottom, self.source)
+        self._loads_n = tuple(fem.Constant(msh, float(c.value)) for c in loads)
+        self.integrator.loads = list(zip(loads, self._loads_n))
         self.ambient_temperature = float(ambient_temperature)
         self.shadow = fem.Function(compat.function_space(msh, compat.lagrange_element(msh, 1)),
                                    name=f"{plate.name}_c_s")
@@ -151,20 +167,27 @@ class ThermalPlate:
         c0 = float(np.cos(self.sun.incidence))
         return max(c0, 0.0), max(-c0, 0.0)
 
-    def fluxes(self, r, T):
-        """(q^+, q^-) of Eq. (36) for configuration r and temperatures T."""
+    def fluxes(self, r, T, previous: bool = False):
+        """(q^+, q^-) of Eq. (36) for configuration r and temperatures T; ``previous``: with
+        the loads of the last accepted step (t_n)."""
         m = self.plate.material
         xi_top, xi_bot = self.view_factors(r)
+        solar, top, bottom, _ = self._loads(previous)
         return heat_forms.surface_fluxes(T[0], T[1], m.thickness, self.material, xi_top,
-                                         xi_bot, self.solar_flux, self.shadow,
-                                         self.prescribed_top, self.prescribed_bottom,
+                                         xi_bot, solar, self.shadow, top, bottom,
                                          self.ambient_temperature)
 
-    def _load_terms(self, r, T, dT):
-        q_top, q_bot = self.fluxes(r, T)
+    def _loads(self, previous: bool):
+        """(solar flux, prescribed top, prescribed bottom, source) at t_{n+1} or t_n."""
+        if previous:
+            return self._loads_n
+        return self.solar_flux, self.prescribed_top, self.prescribed_bottom, self.source
+
+    def _load_terms(self, r, T, dT, previous: bool = False):
+        q_top, q_bot = self.fluxes(r, T, previous)
         return heat_forms.conduction_and_load(T[0], T[1], dT[0], dT[1], self.material.conductivity,
                                               self.plate.material.thickness, q_top, q_bot,
-                                              self.source, self.variant)
+                                              self._loads(previous)[3], self.variant)
 
     def residual(self, r=None) -> ufl.Form:
         """Theta-method heat residual (Eqs. 66-68) in the unknown T; the load at t_{n+1} uses
@@ -179,7 +202,7 @@ class ThermalPlate:
         C = heat_forms.capacity(rate[0], rate[1], dT[0], dT[1], m.rho,
                                 self.material.specific_heat, m.thickness, self.variant)
         R0, R1 = self._load_terms(r, self.T, dT)
-        R0n, R1n = self._load_terms(it.r_n, it.p_n, dT)
+        R0n, R1n = self._load_terms(it.r_n, it.p_n, dT, previous=True)
         F = C + th * R0 + (1.0 - th) * R0n
         if self.variant == "literal":
             F = F + R1  # algebraic: enforced at t_{n+1}
