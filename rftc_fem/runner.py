@@ -47,8 +47,10 @@ class SceneOutput:
 
 def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end: float,
               dt: float, dofs: int, write_every: int = 1, progress: bool = True,
-              t0: float = 0.0, extra_summary: Callable[[], dict] | None = None) -> dict:
-    """Run ``sim`` from t0 to t_end writing the contract outputs into ``out``."""
+              t0: float = 0.0, extra_summary: Callable[[], dict] | None = None,
+              dt_min: float | None = None) -> dict:
+    """Run ``sim`` from t0 to t_end writing the contract outputs into ``out``; ``dt_min``:
+    smallest retried step (``Simulation.run``'s default when None)."""
     comm = MPI.COMM_WORLD
     out = Path(out)
     if comm.rank == 0:
@@ -86,7 +88,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     summary: dict = {}
     try:
         record(t0)
-        stats = sim.run(t0, t_end, dt,
+        stats = sim.run(t0, t_end, dt, dt_min=dt_min,
                         progress=(lambda t: bar.update(t - t0 - bar.n)) if bar else None)
     except Exception as err:  # leave readable outputs and say why
         sim.stats.status = f"stopped: {type(err).__name__}: {err}"
