@@ -39,6 +39,9 @@ class PlateMaterial:
     damping: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("E", "nu", "rho", "thickness", "alpha_x", "alpha_y", "damping"):
+            # plain floats: a numpy scalar times a UFL vector would become an object array
+            object.__setattr__(self, name, float(getattr(self, name)))
         for name in ("E", "rho", "thickness"):
             value = getattr(self, name)
             if not value > 0.0:
