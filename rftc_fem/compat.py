@@ -69,6 +69,13 @@ def function_space(mesh: dolfinx.mesh.Mesh, element) -> fem.FunctionSpace:
     return fem.functionspace(mesh, element)
 
 
+def dg0_space(mesh: dolfinx.mesh.Mesh) -> fem.FunctionSpace:
+    """Cellwise constants (DG0) on the mesh."""
+    if _LEGACY:
+        return fem.FunctionSpace(mesh, ("DG", 0))
+    return fem.functionspace(mesh, ("DG", 0))
+
+
 def petsc_vec(u: fem.Function):
     """The PETSc vector behind a Function."""
     return u.vector if _LEGACY else u.x.petsc_vec
@@ -131,7 +138,7 @@ def eval_expression(e: fem.Expression, mesh: dolfinx.mesh.Mesh, cells: np.ndarra
 
 
 def xdmf_write_function(xdmf, u: fem.Function, t: float) -> None:
-    """Write a (P1-compatible) Function at time t."""
+    """Write a (P1-compatible or DG0) Function at time t."""
     xdmf.write_function(u, t)
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
-from dolfinx import common
+from dolfinx import common, fem
 from mpi4py import MPI
 
 from forms import contact as law_forms
@@ -225,6 +225,7 @@ class Contact:
         self.basis = law_forms.bfs_basis(self.quad_points[:, 0], self.quad_points[:, 1])[0]
         self.system = None
         self._pairs: list[_PairBase] = []
+        self._pressure: dict[str, fem.Function] = {}
 
     # -- GlobalTerm protocol ---------------------------------------------------------
     def bind(self, system, offset: int) -> None:
@@ -251,6 +252,7 @@ class Contact:
             pair.committed = pair.evaluate()[0]
             pair.trial = pair.committed
             self._pairs.append(pair)
+        self._fill_pressure()
 
     def values(self) -> np.ndarray:
         return np.zeros(0)
@@ -286,6 +288,7 @@ class Contact:
         for pair in self._pairs:
             pair.committed = pair.evaluate()[0]
             pair.trial = pair.committed
+        self._fill_pressure()
 
     def restore(self) -> None:
         """Reject the step: the committed history stays."""
@@ -293,6 +296,33 @@ class Contact:
             pair.trial = pair.committed
 
     # -- diagnostics -----------------------------------------------------------------
+    def pressure(self, name: str) -> fem.Function:
+        """Contact pressure (Pa) on plate ``name`` as a slave, cellwise (DG0): the |normal
+        traction| of the cell's contact points integrated over the cell, per cell area, in
+        the accepted state; kept current by ``update()`` (for the XDMF output)."""
+        if name not in self._pressure:
+            if not isinstance(self.bodies.get(name), Plate):
+                raise ValueError(f"contact pressure: no plate named {name!r} "
+                                 f"(bodies: {sorted(self.bodies)})")
+            msh = self.bodies[name].mesh
+            self._pressure[name] = fem.Function(compat.dg0_space(msh),
+                                                name=f"{name}_contact_pressure")
+            self._fill_pressure()
+        return self._pressure[name]
+
+    def _fill_pressure(self) -> None:
+        for name, f in self._pressure.items():
+            f.x.array[:] = 0.0
+            cells = compat.cell_dofs_array(f.function_space)[:, 0]
+            for p in self._pairs:
+                if p.pair.slave != name or p.committed is None or not p.n_points:
+                    continue
+                s = p.committed
+                tn = np.linalg.norm(s.f - s.f_t, axis=1)
+                per_cell = np.bincount(p.cell_of, weights=p.weights * tn, minlength=p.n_cells)
+                f.x.array[cells[:p.n_cells]] += per_cell / p.slave.area
+            f.x.scatter_forward()
+
     def summary(self, label: str | None = None) -> dict:
         """Totals of the accepted state of a pair (all ranks): normal and tangential force
         on the slave (N), smallest gap (m), active and slipping point counts."""

@@ -127,6 +127,7 @@ class Deployment:
     sample: object
     shadow: object = None
     switches: dict = field(default_factory=dict)
+    contact: object = None
 
     def max_hinge_violation(self) -> float:
         return max(h.max_violation() for h in self.hinges)
@@ -264,6 +265,12 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
         if thermal_on:
             names.append(f"{name}.T1")
     names += ["drive.d", "drive.error", "hinge.residual", "wire.residual"]
+    if contact_term is not None:
+        # panel-panel (STS) and panel-satellite (STRS) totals of the accepted state
+        sts = [isinstance(contact_term.bodies[p.master], Plate) for p in contact_term.pairs]
+        groups = {"sts": [p.label for p, s in zip(contact_term.pairs, sts) if s],
+                  "strs": [p.label for p, s in zip(contact_term.pairs, sts) if not s]}
+        names += [f"{g}.{c}" for g in groups for c in ("force", "min_gap", "active", "slipping")]
     state = {"t": 0.0}
     original_before = before
 
@@ -277,6 +284,14 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
         vals = {name: pr.values() for name, pr in probes.items()}
         hres = max(h.max_violation() for h in hinges)
         wres = max(max(wi.max_violation() for wi in wires), drv.max_violation())
+        contact_row = []
+        if contact_term is not None:
+            for labels in groups.values():
+                parts = [contact_term.summary(lb) for lb in labels]
+                contact_row += [float(sum(np.linalg.norm(q["normal_force"]) for q in parts)),
+                                min(q["min_gap"] for q in parts),
+                                sum(q["active"] for q in parts),
+                                sum(q["slipping"] for q in parts)]
         if comm.rank != 0:
             return None
         row = []
@@ -289,7 +304,7 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
                 row.append(v[f"{name}.T1"])
         d = d_of_t(state["t"])
         xD = dict(zip(probes["D"].names, vals["D"]))["D.x"]
-        row += [d, xD - geo.hinge_x - d, hres, wres]
+        row += [d, xD - geo.hinge_x - d, hres, wres, *contact_row]
         return row
 
     dofs = system.size
@@ -300,4 +315,4 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
                 "rho_inf": rho_inf, "shadowing": shadow is not None,
                 "sun_direction": None if sun is None else sun.direction}
     return Deployment(geo, panels, thermals, sat, terms, hinges, wires, drv, sim, dofs, names,
-                      sample, shadow, switches)
+                      sample, shadow, switches, contact_term)

@@ -75,7 +75,8 @@ class PlateFields:
     """Time series of one plate's fields on Q1 Lagrange spaces in an XDMF file.
 
     Displacement r - X (3-vector, for ParaView's Warp By Vector) and von Mises stress at the
-    top and bottom faces; extra scalar fields (T0, T1 ...) by UFL expression.
+    top and bottom faces; extra scalar fields (T0, T1 ...) by UFL expression, or as a
+    ready DG0 Function (e.g. the contact pressure) written as it is.
     """
 
     def __init__(self, xdmf: dio.XDMFFile, plate, scalars: dict[str, object] | None = None) -> None:
@@ -89,9 +90,12 @@ class PlateFields:
         exprs = {"displacement": (plate.r - ufl.as_vector([X[0], X[1], 0.0]), V1)}
         exprs["von_mises_top"] = (plate.von_mises(0.5 * h), S1)
         exprs["von_mises_bottom"] = (plate.von_mises(-0.5 * h), S1)
-        for name, e in (scalars or {}).items():
-            exprs[name] = (e, S1)
         self._items = []
+        for name, e in (scalars or {}).items():
+            if isinstance(e, fem.Function):
+                self._items.append((e, None))
+            else:
+                exprs[name] = (e, S1)
         for name, (e, V) in exprs.items():
             f = fem.Function(V, name=f"{plate.name}_{name}")
             self._items.append((f, compat.expression(e, pts)))
@@ -100,7 +104,8 @@ class PlateFields:
 
     def write(self, t: float) -> None:
         for f, e in self._items:
-            f.interpolate(e)
+            if e is not None:
+                f.interpolate(e)
             compat.xdmf_write_function(self.xdmf, f, t)
 
 

@@ -17,14 +17,18 @@
 # All panel positions, temperatures and multipliers are solved in one Newton per step.
 #
 # ```
-# python scripts/deploy_array.py                       # basic drive, thermal on, 200 s
+# python scripts/deploy_array.py                 # basic drive, thermal on, contact on, 200 s
+# python scripts/deploy_array.py --contact off   # panels pass through each other (Fig. 24)
 # python scripts/deploy_array.py --thermal off --drive slow
 # mpirun -n 2 python scripts/deploy_array.py --quick
 # ```
 #
 # Geometry decisions (the paper's Fig. 20 is not in its text) are in docs/deployment.md.
 # Probes: P = h_1, B = h_2, Q = h_3, D = tip (mid-width): x, z, u, v, w (r minus the deployed
-# position), vx, T1; drive.d, drive.error (x_D - x_A - d), hinge.residual, wire.residual.
+# position), vx, T1; drive.d, drive.error (x_D - x_A - d), hinge.residual, wire.residual;
+# with contact, sts.* / strs.* (total normal force, smallest gap, active and slipping points).
+# fields.xdmf: displacement, von Mises top/bottom, T0, T1, c_s, contact_pressure (DG0) per
+# panel; pictures of the configuration at t = 30, 60, 90, 120, 200 s (Fig. 21).
 from __future__ import annotations
 
 import argparse
@@ -33,15 +37,16 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
-from rftc_fem import cli, io
+from rftc_fem import cli
 from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment
+from rftc_fem.pictures import PlateSampler, render
 from rftc_fem.runner import Plot, SceneOutput, run_scene
 from rftc_fem.thermal import Sun
 
 import satellite_array as sa  # noqa: E402  (scripts/ is on sys.path when run as a script)
 
 
-def plots(thermal: bool, drive: str) -> list[Plot]:
+def plots(thermal: bool, drive: str, contact: bool) -> list[Plot]:
     out = []
     if thermal:
         out.append(Plot("fig22_temperature_gradients.png", ["P.T1", "B.T1", "Q.T1"],
@@ -55,6 +60,12 @@ def plots(thermal: bool, drive: str) -> list[Plot]:
                  ["x_P (m)", "v_x at P (m/s)"]),
             Plot("constraints.png", ["hinge.residual", "wire.residual", "drive.error"],
                  "Constraint residuals", ["hinges max|Phi|", "wires max|Phi|", "x_D - d (m)"])]
+    if contact:
+        out.append(Plot("contact.png", ["sts.force", "strs.force", "sts.min_gap", "strs.min_gap",
+                                        "sts.active", "sts.slipping"],
+                        "Contact: panel-panel (STS) and panel-satellite (STRS)",
+                        ["STS |F_N| (N)", "STRS |F_N| (N)", "STS min gap (m)",
+                         "STRS min gap (m)", "STS active points", "STS slipping points"]))
     return out
 
 
@@ -70,34 +81,61 @@ def main(args: argparse.Namespace) -> dict:
                        nx=args.nx, ny=args.ny, drive_name=args.drive, rho_inf=args.rho_inf,
                        contact=args.contact == "on", shadowing=args.shadow == "on",
                        temperature_space=args.temperature_space)
-    scalars = {p.name: th.quantities() for p, th in zip(scene.panels, scene.thermals)}
-    output = SceneOutput(probe_names=scene.probe_names, sample=scene.sample,
-                         plates=scene.panels if args.write_every > 0 else (),
-                         scalars=scalars, plots=plots(scene.thermals != [] and thermal, args.drive),
-                         switches=scene.switches)
-    summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
-                        args.dt, scene.dofs, write_every=max(args.write_every, 1),
-                        progress=not args.no_progress)
-    if comm.rank == 0:
+    scalars = {p.name: {} for p in scene.panels}
+    for p, th in zip(scene.panels, scene.thermals):
+        scalars[p.name].update(th.quantities())
+    if scene.contact is not None:
+        for p in scene.panels:
+            if any(pair.slave == p.name for pair in scene.contact.pairs):
+                scalars[p.name]["contact_pressure"] = scene.contact.pressure(p.name)
+    samplers = [PlateSampler(p, p.von_mises(0.5 * p.material.thickness)) for p in scene.panels]
+
+    def picture(t: float, path: Path) -> None:  # Fig. 21
+        sat = scene.satellite
+        render(path, samplers, [(sat.q[:3], (2.0, 2.0, 2.0), sat.rotation())],
+               title=f"deployment ({args.drive}, contact {args.contact}, thermal "
+                     f"{args.thermal})  t = {t:.1f} s", scalar_name="von Mises top (Pa)")
+
+    def constraint_summary() -> dict:
+        if comm.rank != 0:
+            return {}
         d = np.genfromtxt(Path(args.out) / "probes.csv", delimiter=",", names=True,
                           deletechars="")
-        summary["max_hinge_residual"] = float(np.nanmax(np.abs(d["hinge.residual"])))
-        summary["max_wire_residual"] = float(np.nanmax(np.abs(d["wire.residual"])))
-        summary["max_drive_error"] = float(np.nanmax(np.abs(d["drive.error"])))
-    summary = comm.bcast(summary, root=0)
-    io.write_summary(Path(args.out) / "summary.json", summary)
-    return summary
+        d = np.atleast_1d(d)
+        out = {"max_hinge_residual": float(np.nanmax(np.abs(d["hinge.residual"]))),
+               "max_wire_residual": float(np.nanmax(np.abs(d["wire.residual"]))),
+               "max_drive_error": float(np.nanmax(np.abs(d["drive.error"]))),
+               "min_x_B": float(np.nanmin(d["B.x"])), "min_x_P": float(np.nanmin(d["P.x"]))}
+        for g in ("sts", "strs"):
+            if f"{g}.min_gap" in d.dtype.names:
+                gaps = d[f"{g}.min_gap"][np.isfinite(d[f"{g}.min_gap"])]
+                out[f"{g}_min_gap"] = float(gaps.min()) if len(gaps) else None
+                out[f"{g}_max_force"] = float(np.nanmax(d[f"{g}.force"]))
+        return out
+
+    output = SceneOutput(probe_names=scene.probe_names, sample=scene.sample,
+                         plates=scene.panels if args.write_every > 0 else (),
+                         scalars=scalars,
+                         plots=plots(scene.thermals != [] and thermal, args.drive,
+                                     scene.contact is not None),
+                         switches=scene.switches, picture_times=args.pictures or (),
+                         picture=picture)
+    summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
+                        args.dt, scene.dofs, write_every=max(args.write_every, 1),
+                        progress=not args.no_progress, extra_summary=constraint_summary)
+    return comm.bcast(summary, root=0)
 
 
 if __name__ == "__main__":
     p = cli.parser("Deployment of a folded solar array (Sec. 7.2)", "deploy_array",
                    t_end=200.0, dt=0.05)
     sa.add_arguments(p)
-    p.set_defaults(length=5.0, width=1.0, nx=4, ny=2, solar_angle=0.0, write_every=20)
+    p.set_defaults(length=5.0, width=1.0, nx=4, ny=2, solar_angle=0.0, write_every=20,
+                   pictures=[30.0, 60.0, 90.0, 120.0, 200.0])  # Fig. 21
     p.add_argument("--theta0", type=float, default=2.0, help="stowed angle between panels (deg)")
     p.add_argument("--drive", choices=tuple(DRIVES), default="basic", help="Eq. (55) variant")
     p.add_argument("--thermal", choices=("on", "off"), default="on")
-    p.add_argument("--contact", choices=("on", "off"), default="off",
+    p.add_argument("--contact", choices=("on", "off"), default="on",
                    help="STS contact between adjacent panels, STRS panels 1-2 vs the satellite")
     p.add_argument("--shadow", choices=("on", "off"), default="on", help="shadowing c_s")
     p.add_argument("--temperature-space", choices=("Q1", "Q2", "hermite"), default="Q2")

@@ -141,6 +141,11 @@ def test_resting_plate_penetration():
     assert abs(-s["min_gap"] / pen - 1.0) < 0.01
     assert abs(s["normal_force"][2] / (MAT.rho * h * G * 0.25) - 1.0) < 1e-8
     assert s["active"] == 36
+    # the XDMF contact pressure (DG0): the weight per area in every owned cell
+    p = contact.pressure("plate").x.array[:plate.mesh.topology.index_map(2).size_local]
+    assert np.abs(p / (MAT.rho * h * G) - 1.0).max() < 1e-8
+    with pytest.raises(ValueError, match="no plate named"):
+        contact.pressure("ground")
 
 
 # -- inclined plane: stick and slide ---------------------------------------------------

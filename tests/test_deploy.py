@@ -69,7 +69,15 @@ def test_deploy_quick_serial_and_two_ranks(tmp_path):
 def test_deploy_quick_with_contact(tmp_path):
     """STS between adjacent panels and STRS against the satellite in the monolithic solve."""
     run_script("deploy_array", "--quick", "--contact", "on", "--no-progress",
-               "--out", str(tmp_path))
+               "--pictures", "0.5", "--out", str(tmp_path))
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["contact"] == "on"
-    _check(tmp_path, 1)
+    d = _check(tmp_path, 1)
+    for col in ("sts.force", "sts.min_gap", "sts.active", "strs.force", "strs.slipping"):
+        assert col in d.dtype.names, col
+    assert np.all(d["sts.active"] == 0)  # the stowed faces' gaps stay positive (hinge bands out)
+    xdmf = (tmp_path / "fields.xdmf").read_text()
+    for k in range(2, 5):  # slaves: panels 2-4 on their neighbours, 1-2 on the satellite
+        assert f"panel{k}_contact_pressure" in xdmf
+    assert (tmp_path / "contact.png").stat().st_size > 1000
+    assert (tmp_path / "picture_t0.5.png").stat().st_size > 5000  # Fig. 21-like view
