@@ -17,6 +17,7 @@ a hinge couple two meshes whose DOFs may live on different ranks), rank 0 adds -
   slope); nothing else to write.
 - ``GuideWire``: a vertex of a plate on a fixed line p0 + s e: n_i . (r - p0) = 0 for the
   two unit normals n_1, n_2 of e.
+- ``FixedPoint``: a vertex held at a point p, or moved along p(t): r - p(t) = 0.
 - ``PrescribedDisplacement``: e . (r - p0) = d(t) at a vertex (a coordinate, or the
   position along a wire).
 - ``TorsionalSpring``: energy sum_j w_j k/2 (phi_j - phi0_j)^2 over the hinge's node pairs,
@@ -295,6 +296,32 @@ class GuideWire(LinearConstraints):
         g = self.normals @ self.origin
         m = plate.material
         super().__init__(plate.mesh.comm, 2, entries, lambda t: g,
+                         m.E * m.thickness if scale is None else scale, name)
+
+
+class FixedPoint(LinearConstraints):
+    """The vertex of ``plate`` at material ``point`` is held at ``position`` (a fixed point of
+    Eq. 49), or follows ``position(t)`` (a prescribed point motion); 3 rows r - p(t) = 0."""
+
+    def __init__(self, plate: Plate, field: int, point: Sequence[float],
+                 position: Sequence[float] | Callable[[float], Sequence[float]],
+                 scale: float | None = None, name: str = "fixed_point") -> None:
+        self.plate = plate
+        if callable(position):
+            self.position = position
+        else:
+            p = np.asarray(position, float)
+            if p.shape != (3,):
+                raise ValueError(f"{name}: position must be 3 numbers, got {position!r}")
+            self.position = lambda t: p
+        v = _vertex_at(plate, point)
+        entries = []
+        if len(v):
+            blk, _ = _node_data(plate, v, "r")
+            entries = [(c, field, 3 * int(blk[0]) + c, 1.0) for c in range(3)]
+        m = plate.material
+        super().__init__(plate.mesh.comm, 3, entries,
+                         lambda t: np.asarray(self.position(t), float),
                          m.E * m.thickness if scale is None else scale, name)
 
 

@@ -12,10 +12,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
 
+from dolfinx import common
 from dolfinx import io as dio
 from mpi4py import MPI
 
-from . import io
+from . import io, profiling
 from .simulation import Simulation
 
 log = logging.getLogger(__name__)
@@ -64,13 +65,14 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     pending = sorted(output.picture_times) if output.picture is not None else []
 
     def record(t: float) -> None:
-        csv.write(t, output.sample())
-        if writers and counter["n"] % write_every == 0:
-            for w in writers:
-                w.write(t)
-        counter["n"] += 1
-        while pending and t >= pending[0] - 1e-9 * max(1.0, abs(t)):
-            output.picture(t, out / f"picture_t{pending.pop(0):g}.png")
+        with common.Timer("~rftc: output"):
+            csv.write(t, output.sample())
+            if writers and counter["n"] % write_every == 0:
+                for w in writers:
+                    w.write(t)
+            counter["n"] += 1
+            while pending and t >= pending[0] - 1e-9 * max(1.0, abs(t)):
+                output.picture(t, out / f"picture_t{pending.pop(0):g}.png")
 
     previous_after = sim.after_step
 
@@ -86,6 +88,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} s "
                               "[{elapsed}<{remaining}]")
     summary: dict = {}
+    timers0 = profiling.breakdown()
     try:
         record(t0)
         stats = sim.run(t0, t_end, dt, dt_min=dt_min,
@@ -108,6 +111,9 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                    "dt_min_used": stats.dt_min if stats.steps else None,
                    "wall_time_s": time.perf_counter() - start, "mpi_ranks": comm.size,
                    **output.switches}
+        parts = profiling.since(timers0)
+        summary["timings_rank0"] = parts
+        summary["step_cost"] = profiling.step_cost(parts, stats.steps, summary["wall_time_s"])
         if extra_summary is not None:
             summary.update(extra_summary())
         io.write_summary(out / "summary.json", summary)

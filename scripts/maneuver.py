@@ -70,7 +70,8 @@ if __name__ == "__main__":
         Plot("omega_y.png", ["hub.wy"], "Prescribed omega_y (Fig. 16)", ["omega_y (rad/s)"]),
         Plot("deflection_temperature.png", ["P.w", *th],
              f"Maneuver, {args.model.upper()} (Fig. 18)", ["w at P (m)", *["T1 (K/m)"] * len(th)])],
-        picture_times=args.pictures or [t_b * k / 8 for k in range(1, 9)])  # Fig. 17
+        picture_times=[t_b * k / 8 for k in range(1, 9)] if args.pictures is None
+        else args.pictures)  # Fig. 17
     comm = MPI.COMM_WORLD
     if comm.rank == 0:
         phase_diagram(out, args.model)

@@ -70,7 +70,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rho-inf", type=float, default=0.6)
     p.add_argument("--write-every", type=int, default=10, help="XDMF every N steps")
     p.add_argument("--pictures", type=float, nargs="*", default=None,
-                   help="times (s) of PNG pictures of the deformed system")
+                   help="times (s) of PNG pictures of the deformed system (no value: none)")
 
 
 def materials(args):
@@ -178,7 +178,8 @@ if __name__ == "__main__":
     if args.study:
         study(args)
     else:
-        s = run(args, Path(args.out), picture_times=args.pictures or (args.t_end,))
+        s = run(args, Path(args.out), picture_times=(args.t_end,) if args.pictures is None
+                  else args.pictures)
         if MPI.COMM_WORLD.rank == 0:
             print(f"satellite_array ({args.model}): {s['status']}, {s['steps']} steps, "
                   f"{s['wall_time_s']:.1f} s, max |Phi| = {s['max_constraint_residual']:.2e}")

@@ -10,6 +10,7 @@ import pytest
 import ufl
 from dolfinx import fem
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from forms.plate import PlateMaterial
 from rftc_fem import compat
@@ -179,3 +180,43 @@ if __name__ == "__main__":  # the MPI comparison runs this file as a script
     result = spring_case(nx=4, ny=2)
     if MPI.COMM_WORLD.rank == 0:
         Path(sys.argv[1]).write_text(json.dumps(result))
+
+
+def test_fixed_points_prop_a_cantilever():
+    """Propped cantilever: root clamped, both tip corners held by FixedPoint (3 multiplier
+    rows each) under a uniform load q. The same props as a Dirichlet condition on the corners'
+    positions give the same state, and the multipliers equal the reactions read off the
+    unconstrained residual there; the props carry about the beam's 3/8 q L b (point props at
+    the corners let the tip edge sag a little between them)."""
+    from rftc_fem.hinges import FixedPoint
+    L, b, q = 1.0, 0.2, 50.0
+    mat = PlateMaterial(E=1e9, nu=0.0, rho=1.0, thickness=0.01)
+
+    def solve(with_multipliers: bool):
+        plate = Plate(rectangle(MPI.COMM_WORLD, L, b, 4, 1), mat, linear=True)
+        bcs = [plate.fix(plate.vertices_where(at(0.0)))]
+        props = []
+        if with_multipliers:
+            props = [FixedPoint(plate, 0, (L, y), (L, y, 0.0), name=f"prop{k}")
+                     for k, y in enumerate((0.0, b))]
+        else:
+            bcs.append(plate.fix(plate.vertices_where(at(L)), slots=("r",)))
+        F = plate.elastic_residual() - q * ufl.TestFunction(plate.V)[2] * plate.dx
+        system = MonolithicSystem([plate.r], [F], bcs, global_terms=props)
+        assert NewtonSolver(system, prefix="rftc_prop_").solve().converged
+        return plate, props, F
+
+    plate, props, _ = solve(True)
+    ref, _, F_ref = solve(False)
+    assert np.abs(plate.r.x.array - ref.r.x.array).max() < 1e-10
+    reaction = sum(p.scale * p.values()[2] for p in props)   # F + s C^T lam = 0
+    R = compat.assemble_vector(compat.form(F_ref))
+    R.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    tip = ref.dofs(ref.vertices_where(at(L)), ("r",))
+    n_own = ref.V.dofmap.index_map.size_local
+    local = -R.getArray()[3 * tip[tip < n_own] + 2].sum()   # support force = -F there
+    assert MPI.COMM_WORLD.allreduce(local, op=MPI.SUM) == pytest.approx(reaction, rel=1e-8)
+    assert reaction == pytest.approx(3.0 / 8.0 * q * L * b, rel=2e-3)
+    assert max(p.max_violation() for p in props) < 1e-12
+    with pytest.raises(ValueError, match="3 numbers"):
+        FixedPoint(plate, 0, (L, 0.0), (L, 0.0))

@@ -1,0 +1,70 @@
+"""Where a run's time goes: rftc timers (DOLFINx ``common.Timer``) and PETSc log events.
+
+``start()`` turns PETSc's event log on (cheap; ``cli.parse`` calls it); ``breakdown()``
+returns, per part, the wall time and the call count of this rank:
+
+- ``newton``: all Newton solves (everything below happens inside it, except output),
+- ``assemble_residual`` / ``assemble_jacobian``: DOLFINx assembly plus the global terms
+  (rigid bodies, joints, contact) added into the same vector / matrix,
+- ``contact``: the contact term's share of both assemblies (search, projection, law),
+- ``factorization`` (PETSc PCSetUp: LU symbolic + numeric) and ``back_solve`` (PCApply),
+- ``shadow``: the ray casting for c_s after each step, ``output``: probes, XDMF, pictures.
+
+A part a scene does not have is absent (count 0): no contact pairs, no contact work.
+"""
+from __future__ import annotations
+
+from dolfinx import common
+from petsc4py import PETSc
+
+TIMERS = {"newton": "~rftc: newton", "assemble_residual": "~rftc: assemble residual",
+          "assemble_jacobian": "~rftc: assemble jacobian", "contact": "~rftc: contact",
+          "shadow": "~rftc: shadow", "output": "~rftc: output",
+          "compile_forms": "~rftc: compile forms"}
+EVENTS = {"factorization": "PCSetUp", "back_solve": "PCApply"}
+
+
+def start() -> None:
+    """Begin PETSc's default event log (idempotent)."""
+    PETSc.Log.begin()
+
+
+def breakdown() -> dict:
+    """{part: {"time_s": wall seconds, "count": calls}} of this rank, parts that ran."""
+    out = {}
+    for part, name in TIMERS.items():
+        try:
+            count, wall, *_ = common.timing(name)
+        except RuntimeError:  # never started in this process
+            continue
+        if count:
+            out[part] = {"time_s": float(wall), "count": int(count)}
+    for part, name in EVENTS.items():
+        info = PETSc.Log.Event(name).getPerfInfo()
+        if info.get("count", 0):
+            out[part] = {"time_s": float(info["time"]), "count": int(info["count"])}
+    return out
+
+
+def since(before: dict, after: dict | None = None) -> dict:
+    """The parts' time and calls between two ``breakdown()`` snapshots."""
+    after = breakdown() if after is None else after
+    out = {}
+    for part, q in after.items():
+        b = before.get(part, {"time_s": 0.0, "count": 0})
+        if q["count"] > b["count"]:
+            out[part] = {"time_s": q["time_s"] - b["time_s"], "count": q["count"] - b["count"]}
+    return out
+
+
+def step_cost(parts: dict, steps: int, wall_s: float) -> dict:
+    """Cost of a step against one Jacobian assembly + one factorization of the same system
+    (issue 6's yardstick): mean step wall time, the mean unit cost, their ratio."""
+    def mean(p: str) -> float:
+        q = parts.get(p)
+        return q["time_s"] / q["count"] if q else 0.0
+
+    unit = mean("assemble_jacobian") + mean("factorization")
+    per_step = wall_s / steps if steps else float("nan")
+    return {"step_s": per_step, "assembly_plus_lu_s": unit,
+            "ratio": per_step / unit if unit > 0 else float("nan")}
