@@ -30,6 +30,9 @@ def parser(description: str, script: str, t_end: float | None = None,
         p.add_argument("--t-end", type=float, default=t_end, help="end time (s)")
     if dt is not None:
         p.add_argument("--dt", type=float, default=dt, help="time step (s)")
+        p.add_argument("--tol", type=float, default=None,
+                       help="adaptive step: local error tolerance (m) of [55], --dt is then "
+                            "the largest step (default: fixed step)")
     p.add_argument("--quick", action="store_true", help="CI-sized run (coarse, short)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--log-level", default="WARNING", help="Python logging level")

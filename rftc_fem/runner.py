@@ -49,9 +49,10 @@ class SceneOutput:
 def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end: float,
               dt: float, dofs: int, write_every: int = 1, progress: bool = True,
               t0: float = 0.0, extra_summary: Callable[[], dict] | None = None,
-              dt_min: float | None = None) -> dict:
+              dt_min: float | None = None, tol: float | None = None) -> dict:
     """Run ``sim`` from t0 to t_end writing the contract outputs into ``out``; ``dt_min``:
-    smallest retried step (``Simulation.run``'s default when None)."""
+    smallest retried step (``Simulation.run``'s default when None); ``tol``: local error
+    tolerance of the adaptive step ([55]; dt is then the largest step), None: fixed dt."""
     comm = MPI.COMM_WORLD
     out = Path(out)
     if comm.rank == 0:
@@ -91,7 +92,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     timers0 = profiling.breakdown()
     try:
         record(t0)
-        stats = sim.run(t0, t_end, dt, dt_min=dt_min,
+        stats = sim.run(t0, t_end, dt, dt_min=dt_min, tol=tol,
                         progress=(lambda t: bar.update(t - t0 - bar.n)) if bar else None)
     except Exception as err:  # leave readable outputs and say why
         sim.stats.status = f"stopped: {type(err).__name__}: {err}"
@@ -107,7 +108,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                    "steps": stats.steps, "rejected_steps": stats.rejected_steps,
                    "newton_iterations": stats.newton_iterations,
                    "max_newton_iterations": stats.max_newton_iterations,
-                   "t_end_reached": stats.t, "dt": dt,
+                   "t_end_reached": stats.t, "dt": dt, "tol": tol,
                    "dt_min_used": stats.dt_min if stats.steps else None,
                    "wall_time_s": time.perf_counter() - start, "mpi_ranks": comm.size,
                    **output.switches}

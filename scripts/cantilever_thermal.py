@@ -114,7 +114,8 @@ def main(args: argparse.Namespace) -> dict:
                   "sun_direction": sun.direction, "rho_inf": args.rho_inf,
                   "theta": args.theta})
     summary = run_scene("cantilever_thermal", sim, output, args.out, args.t_end, args.dt,
-                        dofs, write_every=args.write_every, progress=not args.no_progress)
+                        dofs, write_every=args.write_every, progress=not args.no_progress,
+                        tol=args.tol)
 
     # ## Checks: amplitude growth of P.w, mean deflection against -alpha T1 l^2 / 2
     result = {}

@@ -122,7 +122,8 @@ def main(args: argparse.Namespace) -> dict:
                          picture=picture)
     summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
                         args.dt, scene.dofs, write_every=max(args.write_every, 1),
-                        progress=not args.no_progress, extra_summary=constraint_summary)
+                        progress=not args.no_progress, extra_summary=constraint_summary,
+                        tol=args.tol)
     return comm.bcast(summary, root=0)
 
 

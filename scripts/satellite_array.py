@@ -117,7 +117,8 @@ def run(args: argparse.Namespace, out: Path, scene: str = "satellite_array",
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,
                   "sun_direction": sun.direction})
     summary = run_scene(scene, sat.simulation, output, out, args.t_end, args.dt, sat.dofs,
-                        write_every=args.write_every, progress=not args.no_progress)
+                        write_every=args.write_every, progress=not args.no_progress,
+                        tol=args.tol)
     summary["max_constraint_residual"] = _column_max(out, "clamp.residual")
     io.write_summary(out / "summary.json", summary)
     return summary

@@ -1,0 +1,162 @@
+# # Work-precision of whole scenes: the satellite (Sec. 7.1.1) and the deployment (Sec. 7.2)
+#
+# Each run is the scene's own script in a fresh process (forms compiled by a warm-up run, so
+# no JIT time is counted); wall time is the run's `wall_time_s` (time stepping + output).
+# Error: max over t of |p - p_ref| / max |p_ref| for the scene's probe (satellite: P.w, the
+# free corner's deflection in the hub frame; deployment: Q.z, the height of hinge h_3) against
+# a reference run on a mesh twice as fine with a step `--ref-factor` times the smallest one.
+# Swept: meshes, fixed steps, rho_inf, and the adaptive step ([55], `--tol`).
+#
+# The staggered scheme and explicit RK4 are compared on the coupled cantilever
+# (scripts/bench_work_precision.py): the hub's and the joints' multipliers make these scenes
+# index-3 DAEs, which an explicit method cannot integrate without a constraint
+# stabilization we do not build, and the staggered variant is implemented for a single plate.
+#
+# ```
+# python scripts/bench_work_precision_scenes.py               # both scenes, CSV + plots
+# python scripts/bench_work_precision_scenes.py --quick       # < 5 min, same table shape
+# python scripts/bench_work_precision_scenes.py --scenes satellite
+# ```
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+from rftc_fem import cli
+
+HERE = Path(__file__).resolve().parent
+
+SCENES = {
+    "satellite": {"script": "satellite_array.py", "probe": "P.w",
+                  "args": ["--model", "rftc", "--pictures", "--write-every", "100000"],
+                  "meshes": [(8, 1), (16, 2)], "ref_mesh": (32, 4)},
+    "deployment": {"script": "deploy_array.py", "probe": "Q.z",
+                   "args": ["--thermal", "on", "--contact", "on", "--pictures",
+                            "--write-every", "100000"],
+                   "meshes": [(2, 2), (4, 2)], "ref_mesh": (8, 4)},
+}
+
+
+def run(scene: str, out: Path, t_end: float, nx: int, ny: int, dt: float,
+        rho_inf: float, tol: float | None = None) -> dict:
+    """One serial run; returns its summary with the probe history."""
+    sc = SCENES[scene]
+    cmd = [sys.executable, str(HERE / sc["script"]), *sc["args"], "--t-end", str(t_end),
+           "--dt", str(dt), "--nx", str(nx), "--ny", str(ny), "--rho-inf", str(rho_inf),
+           "--out", str(out), "--no-progress"]
+    if tol is not None:
+        cmd += ["--tol", str(tol)]
+    proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=str(HERE.parent)),
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
+    s = json.loads((out / "summary.json").read_text())
+    d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
+    s["t"], s["p"] = d["t"], d[sc["probe"]]
+    return s
+
+
+def error(s: dict, ref: dict) -> float:
+    return float(np.abs(np.interp(ref["t"], s["t"], s["p"]) - ref["p"]).max()
+                 / np.abs(ref["p"]).max())
+
+
+def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[float],
+          rho_infs: list[float], ref_factor: float) -> list[dict]:
+    sc = SCENES[scene]
+    run(scene, out / "warmup", 0.2, *sc["meshes"][0], max(dts), 0.6)  # JIT compile
+    ref = run(scene, out / "reference", t_end, *sc["ref_mesh"], min(dts) / ref_factor, 0.6)
+    print(f"{scene}: reference {sc['ref_mesh']} dt = {min(dts) / ref_factor:g} s, "
+          f"{ref['wall_time_s']:.1f} s", flush=True)
+    rows = []
+
+    def add(method, mesh, dt, rho_inf, tol=None):
+        tag = f"{method}_{mesh[0]}x{mesh[1]}_{dt:g}_{rho_inf:g}_{tol}"
+        s = run(scene, out / tag, t_end, *mesh, dt, rho_inf, tol)
+        ok = s["status"] == "completed"
+        r = {"scene": scene, "method": method, "mesh": f"{mesh[0]}x{mesh[1]}", "dt": dt,
+             "tol": tol, "rho_inf": rho_inf, "dofs": s["dofs"],
+             "error": error(s, ref) if ok else float("nan"), "wall_s": s["wall_time_s"],
+             "steps": s["steps"], "rejected": s["rejected_steps"],
+             "newton": s["newton_iterations"], "status": s["status"]}
+        rows.append(r)
+        print(f"  {method:9s} {r['mesh']:>5s} dt={dt:<7g} tol={str(tol):7s} "
+              f"rho_inf={rho_inf:<4g} error={r['error']:.3e} wall={r['wall_s']:7.1f} s "
+              f"steps={r['steps']}", flush=True)
+
+    for mesh in sc["meshes"]:
+        for dt in dts:
+            add("fixed", mesh, dt, 0.6)
+    fine = sc["meshes"][-1]
+    mid = sorted(dts)[len(dts) // 2]
+    for rho in rho_infs:
+        if rho != 0.6:
+            add("fixed", fine, mid, rho)
+    for tol in tols:
+        add("adaptive", fine, max(dts), 0.6, tol)
+    return rows
+
+
+def plot(rows: list[dict], scene: str, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    groups = {}
+    for r in rows:
+        if np.isfinite(r["error"]):
+            key = f"{r['method']} {r['mesh']}" + (f" rho_inf={r['rho_inf']:g}"
+                                                   if r["rho_inf"] != 0.6 else "")
+            groups.setdefault(key, []).append(r)
+    for key, rr in groups.items():
+        rr.sort(key=lambda r: r["wall_s"])
+        ax.loglog([r["wall_s"] for r in rr], [r["error"] for r in rr], "o-", label=key)
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel(f"max |p - p_ref| / max |p_ref| ({SCENES[scene]['probe']})")
+    ax.set_title(f"Work-precision: {scene}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    p = cli.parser("Work-precision of the satellite and deployment scenes",
+                   "bench_work_precision_scenes", t_end=20.0)
+    p.add_argument("--scenes", nargs="+", choices=tuple(SCENES), default=list(SCENES))
+    p.add_argument("--dts", type=float, nargs="+", default=[0.2, 0.1, 0.05])
+    p.add_argument("--tols", type=float, nargs="+", default=[1e-3, 1e-4])
+    p.add_argument("--rho-infs", type=float, nargs="+", default=[0.6, 0.9, 0.0])
+    p.add_argument("--ref-factor", type=float, default=4.0)
+    args = cli.parse(p)
+    cli.apply_quick(p, args, t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9])
+    if MPI.COMM_WORLD.size > 1:
+        p.error("run serially: each case is started as its own process")
+    out = Path(args.out)
+    rows = []
+    for scene in args.scenes:
+        rs = bench(scene, out / scene, args.t_end, args.dts, args.tols, args.rho_infs,
+                   args.ref_factor)
+        plot(rs, scene, out / f"work_precision_{scene}.png")
+        rows += rs
+    with open(out / "work_precision_scenes.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print("| scene | method | mesh | dt | tol | rho_inf | error | wall (s) | steps |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['scene']} | {r['method']} | {r['mesh']} | {r['dt']:g} | {r['tol']} | "
+              f"{r['rho_inf']:g} | {r['error']:.2e} | {r['wall_s']:.1f} | {r['steps']} |")
+
+
+if __name__ == "__main__":
+    main()
