@@ -25,7 +25,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import ufl
 from mpi4py import MPI
 
 from forms.plate import PlateMaterial

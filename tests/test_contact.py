@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import ufl
 from mpi4py import MPI
-from petsc4py import PETSc
 
 import contact_case as cc
 from forms.contact import ContactLaw, bfs_basis
