@@ -1,7 +1,7 @@
 """Where a run's time goes: rftc timers (DOLFINx ``common.Timer``) and PETSc log events.
 
-``start()`` turns PETSc's event log on (cheap; ``cli.parse`` calls it); ``breakdown()``
-returns, per part, the wall time and the call count of this rank:
+``start()`` turns PETSc's event log on (cheap; ``cli.parse`` and ``run_scene`` call it);
+``breakdown()`` returns, per part, the wall time and the call count of this rank:
 
 - ``newton``: all Newton solves (everything below happens inside it, except output),
 - ``assemble_residual`` / ``assemble_jacobian``: DOLFINx assembly plus the global terms
@@ -40,7 +40,10 @@ def breakdown() -> dict:
         if count:
             out[part] = {"time_s": float(wall), "count": int(count)}
     for part, name in EVENTS.items():
-        info = PETSc.Log.Event(name).getPerfInfo()
+        try:
+            info = PETSc.Log.Event(name).getPerfInfo()
+        except PETSc.Error:  # the event log was not started (start())
+            continue
         if info.get("count", 0):
             out[part] = {"time_s": float(info["time"]), "count": int(info["count"])}
     return out

@@ -89,6 +89,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} s "
                               "[{elapsed}<{remaining}]")
     summary: dict = {}
+    profiling.start()
     timers0 = profiling.breakdown()
     try:
         record(t0)

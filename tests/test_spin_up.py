@@ -47,6 +47,12 @@ def test_spin_up_matches_independent_beam(runs):
     """
     su, summary, d, ref, _ = runs
     assert summary["status"] == "completed"
+    # the time breakdown of run_scene (rftc_fem/profiling.py), here without cli.parse
+    parts = summary["timings_rank0"]
+    n_its = summary["newton_iterations"]
+    assert parts["assemble_jacobian"]["count"] == parts["factorization"]["count"] == n_its
+    assert "contact" not in parts and "shadow" not in parts  # not modelled, not run
+    assert 1.0 <= summary["step_cost"]["ratio"] < 20.0
     w_ref, u_ref = -ref["v"], ref["u"]
     amp = np.abs(w_ref).max()
     assert 0.3 < amp < 1.0  # the beam lags by a large fraction of a metre
