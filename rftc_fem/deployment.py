@@ -270,7 +270,8 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
         sts = [isinstance(contact_term.bodies[p.master], Plate) for p in contact_term.pairs]
         groups = {"sts": [p.label for p, s in zip(contact_term.pairs, sts) if s],
                   "strs": [p.label for p, s in zip(contact_term.pairs, sts) if not s]}
-        names += [f"{g}.{c}" for g in groups for c in ("force", "min_gap", "active", "slipping")]
+        names += [f"{g}.{c}" for g in groups
+                  for c in ("force", "penetration", "active", "slipping")]
     state = {"t": 0.0}
     original_before = before
 
@@ -289,7 +290,7 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
             for labels in groups.values():
                 parts = [contact_term.summary(lb) for lb in labels]
                 contact_row += [float(sum(np.linalg.norm(q["normal_force"]) for q in parts)),
-                                min(q["min_gap"] for q in parts),
+                                max(0.0, -min(q["min_gap"] for q in parts)),
                                 sum(q["active"] for q in parts),
                                 sum(q["slipping"] for q in parts)]
         if comm.rank != 0:

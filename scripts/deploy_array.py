@@ -26,7 +26,8 @@
 # Geometry decisions (the paper's Fig. 20 is not in its text) are in docs/deployment.md.
 # Probes: P = h_1, B = h_2, Q = h_3, D = tip (mid-width): x, z, u, v, w (r minus the deployed
 # position), vx, T1; drive.d, drive.error (x_D - x_A - d), hinge.residual, wire.residual;
-# with contact, sts.* / strs.* (total normal force, smallest gap, active and slipping points).
+# with contact, sts.* / strs.* (total normal force, deepest penetration, active and slipping
+# points).
 # fields.xdmf: displacement, von Mises top/bottom, T0, T1, c_s, contact_pressure (DG0) per
 # panel; pictures of the configuration at t = 30, 60, 90, 120, 200 s (Fig. 21).
 from __future__ import annotations
@@ -61,11 +62,11 @@ def plots(thermal: bool, drive: str, contact: bool) -> list[Plot]:
             Plot("constraints.png", ["hinge.residual", "wire.residual", "drive.error"],
                  "Constraint residuals", ["hinges max|Phi|", "wires max|Phi|", "x_D - d (m)"])]
     if contact:
-        out.append(Plot("contact.png", ["sts.force", "strs.force", "sts.min_gap", "strs.min_gap",
-                                        "sts.active", "sts.slipping"],
+        out.append(Plot("contact.png", ["sts.force", "strs.force", "sts.penetration",
+                                        "strs.penetration", "sts.active", "sts.slipping"],
                         "Contact: panel-panel (STS) and panel-satellite (STRS)",
-                        ["STS |F_N| (N)", "STRS |F_N| (N)", "STS min gap (m)",
-                         "STRS min gap (m)", "STS active points", "STS slipping points"]))
+                        ["STS |F_N| (N)", "STRS |F_N| (N)", "STS penetration (m)",
+                         "STRS penetration (m)", "STS active points", "STS slipping points"]))
     return out
 
 
@@ -107,9 +108,8 @@ def main(args: argparse.Namespace) -> dict:
                "max_drive_error": float(np.nanmax(np.abs(d["drive.error"]))),
                "min_x_B": float(np.nanmin(d["B.x"])), "min_x_P": float(np.nanmin(d["P.x"]))}
         for g in ("sts", "strs"):
-            if f"{g}.min_gap" in d.dtype.names:
-                gaps = d[f"{g}.min_gap"][np.isfinite(d[f"{g}.min_gap"])]
-                out[f"{g}_min_gap"] = float(gaps.min()) if len(gaps) else None
+            if f"{g}.penetration" in d.dtype.names:
+                out[f"{g}_max_penetration"] = float(np.nanmax(d[f"{g}.penetration"]))
                 out[f"{g}_max_force"] = float(np.nanmax(d[f"{g}.force"]))
         return out
 

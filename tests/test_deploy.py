@@ -73,8 +73,9 @@ def test_deploy_quick_with_contact(tmp_path):
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["contact"] == "on"
     d = _check(tmp_path, 1)
-    for col in ("sts.force", "sts.min_gap", "sts.active", "strs.force", "strs.slipping"):
+    for col in ("sts.force", "sts.penetration", "sts.active", "strs.force", "strs.slipping"):
         assert col in d.dtype.names, col
+        assert np.all(np.isfinite(d[col])), col
     assert np.all(d["sts.active"] == 0)  # the stowed faces' gaps stay positive (hinge bands out)
     xdmf = (tmp_path / "fields.xdmf").read_text()
     for k in range(2, 5):  # slaves: panels 2-4 on their neighbours, 1-2 on the satellite
