@@ -81,7 +81,7 @@ class LinearConstraints(Multipliers):
             raise ValueError(f"{name}: scale must be positive, got {scale!r}")
         self.comm = comm
         self.name = name
-        self.size = int(n_rows)
+        self._init_multipliers(n_rows)
         e = list(entries)
         self._row = np.array([x[0] for x in e], dtype=np.int64)
         self._field = np.array([x[1] for x in e], dtype=np.int64)
@@ -91,14 +91,9 @@ class LinearConstraints(Multipliers):
         self.t = 0.0
         self.g = np.asarray(rhs(0.0), float).reshape(self.size)
         self.scale = float(scale)
-        self.lam = np.zeros(self.size)
-        self.offset = -1
-        self.system = None
 
     # -- GlobalTerm ---------------------------------------------------------------------
-    def bind(self, system, offset: int) -> None:
-        self.offset = offset
-        self.system = system
+    def _bind_rows(self, system, offset: int) -> None:
         self._rows_q = np.zeros(len(self._dof), dtype=np.int64)
         for f in np.unique(self._field):
             m = self._field == f

@@ -63,6 +63,22 @@ class Multipliers:
 
     lam: np.ndarray
 
+    def _init_multipliers(self, size: int) -> None:
+        """``size`` multipliers at zero, not yet bound to a system."""
+        self.size = int(size)
+        self.lam = np.zeros(self.size)
+        self.offset = -1
+        self.system = None
+
+    def bind(self, system, offset: int) -> None:
+        """GlobalTerm: the multipliers are the global unknowns offset, offset + 1, ..."""
+        self.offset = offset
+        self.system = system
+        self._bind_rows(system, offset)
+
+    def _bind_rows(self, system, offset: int) -> None:
+        raise NotImplementedError
+
     def values(self) -> np.ndarray:
         return self.lam.copy()
 
@@ -98,14 +114,9 @@ class Clamp(Multipliers):
         comm = plate.mesh.comm
         n = len(self.dofs)
         self.start = comm.exscan(n) or 0
-        self.size = comm.allreduce(n, op=MPI.SUM)
-        self.lam = np.zeros(self.size)
-        self.offset = -1
-        self.system = None
+        self._init_multipliers(comm.allreduce(n, op=MPI.SUM))
 
-    def bind(self, system, offset: int) -> None:
-        self.offset = offset
-        self.system = system
+    def _bind_rows(self, system, offset: int) -> None:
         self._rows_q = system.field_global_indices(self.field, self.dofs)
         self._rows_l = offset + self.start + np.arange(len(self.dofs))
 

@@ -234,16 +234,20 @@ def _probes(path):
     return np.genfromtxt(path / "probes.csv", delimiter=",", names=True, deletechars="")
 
 
+def _quick_runs(factory, script: str, option: str, values) -> dict:
+    """scripts/<script>.py --quick once per value of --<option>: {value: output dir}."""
+    out = {}
+    for value in values:
+        d = factory.mktemp(f"{script}_{value}")
+        run_script(script, "--quick", "--no-progress", f"--{option}", value, "--out", str(d))
+        out[value] = d
+    return out
+
+
 @pytest.fixture(scope="module")
 def clamped_runs(tmp_path_factory):
     """Sec. 6.1 --quick (8 x 4 elements, 1 s = 3.5 K of T0) with both plate models."""
-    out = {}
-    for model in ("nonlinear", "linear"):
-        d = tmp_path_factory.mktemp(f"clamped_{model}")
-        run_script("clamped_plate_thermal", "--quick", "--no-progress", "--model", model,
-                   "--out", str(d))
-        out[model] = d
-    return out
+    return _quick_runs(tmp_path_factory, "clamped_plate_thermal", "model", ("nonlinear", "linear"))
 
 
 # Fig. 7: T0 = q t/(rho c h) exactly; T1 = q/(2 kbar)(1 - e^{-t/tau}) up to the trapezoidal
@@ -274,13 +278,7 @@ def test_clamped_plate_nonlinear_softens_linear_does_not(clamped_runs):
 @pytest.fixture(scope="module")
 def cantilever_runs(tmp_path_factory):
     """Sec. 6.2 --quick (4 x 2 elements, 8 s = 6 periods), linear plate model."""
-    out = {}
-    for flux in ("coupled", "constant"):
-        d = tmp_path_factory.mktemp(f"cantilever_{flux}")
-        run_script("cantilever_thermal", "--quick", "--no-progress", "--flux", flux,
-                   "--out", str(d))
-        out[flux] = d
-    return out
+    return _quick_runs(tmp_path_factory, "cantilever_thermal", "flux", ("coupled", "constant"))
 
 
 # Fig. 11: with the flux following the deformed normal the amplitude grows (measured
