@@ -3,8 +3,8 @@ from .assembly import MonolithicSystem
 from .contact import Contact, ContactPair, RigidSurface
 from .deployment import ArrayGeometry, deployment
 from .elements import MeshNotSupportedError, cell_frame, hermite_interpolate, position_space
-from .hinges import (EdgeMoment, GuideWire, Hinge, PrescribedDisplacement, TorsionalSpring,
-                     body_hinge)
+from .hinges import (EdgeMoment, FixedPoint, GuideWire, Hinge, PrescribedDisplacement,
+                     TorsionalSpring, body_hinge)
 from .integrators import AlphaParameters, GeneralizedAlpha, ThetaMethod
 from .newton import NewtonSolver
 from .plate import Plate, rectangle
@@ -14,7 +14,7 @@ from .simulation import Simulation, solve_static
 from .thermal import staggered_simulation, Sun, ThermalPlate, temperature_space, thermal_simulation
 
 __all__ = ["AlphaParameters", "ArrayGeometry", "Contact", "ContactPair", "EdgeMoment",
-           "GeneralizedAlpha", "GuideWire", "Hinge", "PrescribedDisplacement", "ShadowCaster",
+           "FixedPoint", "GeneralizedAlpha", "GuideWire", "Hinge", "PrescribedDisplacement", "ShadowCaster",
            "TorsionalSpring", "body_hinge", "deployment",
            "MeshNotSupportedError", "MonolithicSystem", "NewtonSolver", "Plate", "PlateProbes",
            "RigidSurface", "Simulation", "ThetaMethod", "cell_frame",

@@ -10,8 +10,6 @@ from typing import Sequence
 
 from petsc4py import PETSc
 
-from . import profiling
-
 
 def parser(description: str, script: str, t_end: float | None = None,
            dt: float | None = None) -> argparse.ArgumentParser:
@@ -50,7 +48,6 @@ def parse(p: argparse.ArgumentParser, argv: Sequence[str] | None = None) -> argp
     logging.basicConfig(level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
                         format="%(levelname)s %(name)s: %(message)s")
     signal.signal(signal.SIGTERM, _interrupt)  # a killed run still writes its summary
-    profiling.start()  # PETSc events for the summary's time breakdown
     return args
 
 

@@ -1,6 +1,6 @@
 """Where a run's time goes: rftc timers (DOLFINx ``common.Timer``) and PETSc log events.
 
-``start()`` turns PETSc's event log on (cheap; ``cli.parse`` and ``run_scene`` call it);
+``start()`` turns PETSc's event log on (cheap; ``run_scene`` calls it);
 ``breakdown()`` returns, per part, the wall time and the call count of this rank:
 
 - ``newton``: all Newton solves (everything below happens inside it, except output),
