@@ -62,6 +62,18 @@ def lagrange_element(mesh: dolfinx.mesh.Mesh, degree: int, shape: tuple[int, ...
     return _bu.element("Lagrange", mesh.basix_cell(), degree, shape=shape)
 
 
+def create_quadrilateral_mesh(comm, cells: np.ndarray, points: np.ndarray) -> dolfinx.mesh.Mesh:
+    """A 2D mesh of 4-node quadrilaterals from ``cells`` (tensor-product vertex order) and
+    ``points`` (n, 2), given on rank 0 (other ranks pass empty arrays); DOLFINx distributes it."""
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 4)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if _LEGACY:
+        domain = ufl.Mesh(ufl.VectorElement("Lagrange", "quadrilateral", 1))
+    else:
+        domain = ufl.Mesh(_bu.element("Lagrange", "quadrilateral", 1, shape=(2,)))
+    return dolfinx.mesh.create_mesh(comm, cells, points, domain)
+
+
 def function_space(mesh: dolfinx.mesh.Mesh, element) -> fem.FunctionSpace:
     """A DOLFINx function space from a UFL/Basix element."""
     if _LEGACY:

@@ -28,6 +28,8 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
+from meshes import FoldedArray
+
 from .hinges import GuideWire, Hinge, PrescribedDisplacement, body_hinge
 from .joints import RigidBodyTerm
 from .plate import Plate, rectangle
@@ -58,41 +60,9 @@ def drive(t: float, length: float, s0: float, t1: float, t2: float, t3: float) -
 
 
 @dataclass(frozen=True)
-class ArrayGeometry:
-    """Stowed and deployed geometry of one side of the array."""
-
-    length: float = 5.0          # L^P (m), all panels deployed
-    width: float = 1.0           # W^P (m)
-    n_panels: int = 4
-    theta0: float = np.deg2rad(2.0)
-    hinge_x: float = 1.0         # satellite face (2 m cube centred at the origin)
-    hinge_z: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("length", "width", "theta0"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"ArrayGeometry.{name} must be positive, got {getattr(self, name)!r}")
-        if int(self.n_panels) != self.n_panels or self.n_panels < 2:
-            raise ValueError(f"ArrayGeometry.n_panels must be an integer >= 2, got {self.n_panels!r}")
-
-    @property
-    def panel_length(self) -> float:
-        return self.length / self.n_panels
-
-    def direction(self, k: int) -> np.ndarray:
-        """Stowed direction d_k of panel k's material x axis."""
-        c, s = np.cos(0.5 * self.theta0), np.sin(0.5 * self.theta0)
-        return np.array([c if k % 2 == 0 else -c, 0.0, s])
-
-    def stowed_hinge(self, k: int) -> np.ndarray:
-        """h_k: k = 0 the satellite hinge A, k = n_panels the tip D."""
-        p = np.array([self.hinge_x, 0.0, self.hinge_z])
-        for j in range(k):
-            p = p + self.panel_length * self.direction(j)
-        return p
-
-    def deployed_hinge(self, k: int) -> np.ndarray:
-        return np.array([self.hinge_x + k * self.panel_length, 0.0, self.hinge_z])
+class ArrayGeometry(FoldedArray):
+    """Stowed and deployed geometry of one side of the array (``meshes.FoldedArray``) with
+    the stowed placement of each panel as a UFL map for the plate's initial configuration."""
 
     def stowed_map(self, k: int):
         """X -> stowed position of panel k (UFL, exact: a rigid motion of the flat mesh)."""
@@ -102,11 +72,6 @@ class ArrayGeometry:
             return ufl.as_vector([h[i] + X[0] * d[i] + (X[1] - 0.5 * w) * (i == 1)
                                   for i in range(3)])
         return initial
-
-    @property
-    def s0(self) -> float:
-        """x_D(0) - x_A: the drive's initial value for this geometry (Eq. 55)."""
-        return float(self.stowed_hinge(self.n_panels)[0] - self.hinge_x)
 
 
 @dataclass

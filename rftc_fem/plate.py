@@ -14,6 +14,7 @@ from mpi4py import MPI
 
 from forms import plate as plate_forms
 from forms.plate import PlateMaterial
+from meshes import PanelMesh
 
 from . import compat
 from .elements import hermite_interpolate, position_space, vertex_dofs, vertex_coordinates
@@ -39,6 +40,14 @@ def rectangle(comm: MPI.Comm, length: float, width: float, nx: int, ny: int,
     p0 = np.array(origin, dtype=float)
     return dmesh.create_rectangle(comm, [p0, p0 + [length, width]], [int(nx), int(ny)],
                                   dmesh.CellType.quadrilateral)
+
+
+def panel_mesh(comm: MPI.Comm, panel: PanelMesh) -> dmesh.Mesh:
+    """The DOLFINx mesh of a checked ``meshes.PanelMesh`` (e.g. a user's mesh read with
+    ``meshes.read``): rank 0 gives the cells, DOLFINx partitions them."""
+    root = comm.rank == 0
+    return compat.create_quadrilateral_mesh(comm, panel.cells if root else np.zeros((0, 4)),
+                                            panel.points if root else np.zeros((0, 2)))
 
 
 class Plate:
