@@ -6,7 +6,7 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export OMPI_MCA_rmaps_base_oversubscribe := 1
 export PRTE_MCA_rmaps_default_mapping_policy := :oversubscribe
 
-.PHONY: setup demo test test-debian13 bench clean
+.PHONY: setup demo test test-debian13 bench paper paper-quick clean
 
 setup:
 	@bash tools/setup.sh
@@ -21,6 +21,14 @@ test: setup
 # the same suite in a Debian 13 root (DOLFINx 0.9, Python 3.13), built once into .cache/
 test-debian13:
 	bash tools/debian13.sh make test
+
+# every example of Secs. 6-7 at full length, the paper's figures and claims (docs/paper.md)
+paper: setup
+	$(PY) scripts/paper.py --docs
+
+# the same pipeline on each script's --quick run (CI): every figure drawn, every claim evaluated
+paper-quick: setup
+	$(PY) scripts/paper.py --quick --out results/paper-quick
 
 bench: setup
 	$(PY) scripts/bench_plate.py

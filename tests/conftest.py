@@ -17,6 +17,7 @@ def load_script(name: str):
     """Import scripts/<name>.py as a module (scripts are documentation and library)."""
     spec = importlib.util.spec_from_file_location(f"scripts_{name}", SCRIPTS / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up while it executes
     spec.loader.exec_module(mod)
     return mod
 

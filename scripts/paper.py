@@ -1,0 +1,890 @@
+# # The paper, regenerated: every example of Secs. 6-7, its figures overlaid, its claims checked
+#
+# One command runs every example of the paper's Secs. 6-7 at the durations its figures show,
+# draws one figure per paper figure with the models overlaid as the paper shows them, and
+# checks each statement of Secs. 6-7 from the outputs, writing a verdict with an error bar:
+#
+# ```
+# make paper            # full length; results/paper/, docs/paper.md
+# make paper-quick      # the same pipeline on each script's --quick run (CI)
+# python scripts/paper.py --only sec61 sec62 --jobs 2
+# mpirun -n 4 python scripts/paper.py      # one worker per rank
+# ```
+#
+# Runs are independent processes, one serial run per core: the scenes have 650-1200 unknowns,
+# far too few to gain from several ranks per run, so the cores are used by running scenes side
+# by side. On one machine `--jobs N` (default: the number of cores) runs N at a time; under
+# `mpirun -n N` the communicator is split into N groups of one rank, and each rank runs its
+# share of the runs (longest first, the same assignment on every rank), then rank 0 draws the
+# figures and checks the claims. A run is reused when its command, the library's and its
+# script's code and the DOLFINx version are unchanged (`OUT/runs/NAME/paper_key.txt`) and it
+# completed.
+#
+# Claims are rows: the paper's words, where it says them, the quantity that tests it, computed
+# from the probe histories (rftc_fem/analysis.py: growth rates with their fit error, cycle
+# amplitudes and means, crossing times), and the verdict: "reproduced", "not reproduced"
+# (with the reason found) or "not testable" (the paper gives nothing to compare with, e.g.
+# its ABAQUS curves).
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from mpi4py import MPI
+
+from rftc_fem.analysis import NAN, Measure, amplitude, first_time, growth_rate, \
+    high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One scene run: ``python scripts/<script>.py *args`` (+ ``--quick *quick``)."""
+
+    script: str
+    args: tuple[str, ...] = ()
+    quick: tuple[str, ...] = ()
+    cost: float = 1.0            # relative wall time, for the longest-first schedule
+
+
+@dataclass(frozen=True)
+class Curve:
+    run: str
+    column: str
+    label: str
+    style: str = "-"
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A paper figure: panels of overlaid probe curves (``phase``: w against dw/dt)."""
+
+    name: str
+    title: str
+    panels: tuple[tuple[str, tuple[Curve, ...]], ...] = ()
+    pictures: tuple[tuple[str, float], ...] = ()       # (run, time) pictures of the runs
+    phase: bool = False
+
+
+@dataclass(frozen=True)
+class Outcome:
+    measure: str
+    verdict: str                 # reproduced | not reproduced | not testable
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A statement of the paper and how it is tested from the runs."""
+
+    id: str
+    where: str
+    words: str
+    quantity: str
+    evaluate: Callable[["Histories"], Outcome]
+    reason: str = ""             # for a "not": what was found, and the run that shows it
+
+
+RUNS: dict[str, Run] = {}
+FIGURES: list[Figure] = []
+CLAIMS: list[Claim] = []
+QUICK = False                    # set by main(): claims use the quick runs' durations
+
+
+def verdict(shown: bool) -> str:
+    """reproduced if the claim is shown beyond the error bar, else not reproduced."""
+    return "reproduced" if shown else "not reproduced"
+
+
+# ## Sec. 6.1: a plate clamped at two sides (Figs. 7-8)
+RUNS["s61_linear"] = Run("clamped_plate_thermal", ("--model", "linear"), cost=2)
+RUNS["s61_nonlinear"] = Run("clamped_plate_thermal", ("--model", "nonlinear"), cost=2)
+FIGURES.append(Figure("fig07_temperature", "Fig. 7: T0 and T1 at P (plate clamped at two sides)", (
+    ("T0 at P (K)", (Curve("s61_nonlinear", "P.T0", "rftc-fem"),)),
+    ("T1 at P (K/m)", (Curve("s61_nonlinear", "P.T1", "rftc-fem"),)))))
+FIGURES.append(Figure("fig08_deflection", "Fig. 8: w at P, linear vs nonlinear model", (
+    ("w at P (m)", (Curve("s61_linear", "P.w", "linear"),
+                    Curve("s61_nonlinear", "P.w", "nonlinear", "--"))),)))
+
+
+def _t0_rate(h: "Histories") -> Outcome:
+    d = h["s61_nonlinear"]
+    rate = np.polyfit(d["t"], d["P.T0"], 1)[0]
+    exact = 1067.0 / (36.8 * 921.0 * 0.01)           # q_T / (rho c h), insulated edges, no emission
+    rel = abs(rate / exact - 1)
+    return Outcome(f"dT0/dt = {rate:.5g} K/s vs q_T/(rho c h) = {exact:.5g} (rel. {rel:.1e})",
+                   verdict(rel < 1e-3))
+
+
+CLAIMS.append(Claim(
+    "6.1-a", "Sec. 6.1, Fig. 7", "the temperature field can be calculated precisely by the "
+    "proposed method (T0 and T1 of P agree with ABAQUS)",
+    "dT0/dt at P against its closed form q_T/(rho c h) (no emission, no edge flux: uniform "
+    "T0); the ABAQUS curves are not in the paper's text", _t0_rate))
+
+
+def _softening(h: "Histories") -> Outcome:
+    lin, nl = peak(*h.xy("s61_linear", "P.w")), peak(*h.xy("s61_nonlinear", "P.w"))
+    ratio = nl.value / lin.value if lin.value > 0 else float("inf")
+    return Outcome(f"max|w| nonlinear {nl} m, linear {lin} m: ratio {ratio:.3g}",
+                   verdict(ratio > 10.0))
+
+
+CLAIMS.append(Claim(
+    "6.1-b", "Sec. 6.1, Fig. 8", "for the nonlinear model, the thermal force causes the "
+    "softening of the plate, which induces large transverse deformations; the linear model's "
+    "transverse deformation is small", "max |w_P| nonlinear / linear over the run (> 10)",
+    _softening))
+
+# ## Sec. 6.2: a cantilevered plate (Figs. 10-11)
+RUNS["s62_constant_linear"] = Run("cantilever_thermal", ("--flux", "constant", "--model", "linear"))
+RUNS["s62_constant_nonlinear"] = Run("cantilever_thermal", ("--flux", "constant", "--model",
+                                                           "nonlinear"))
+RUNS["s62_coupled"] = Run("cantilever_thermal", ("--flux", "coupled", "--model", "linear"))
+RUNS["s62_coupled_literal"] = Run("cantilever_thermal", ("--flux", "coupled", "--model", "linear",
+                                                        "--variant", "literal"))
+FIGURES.append(Figure("fig10_linear_nonlinear", "Fig. 10: cantilever, constant flux: T1 and w at P", (
+    ("T1 at P (K/m)", (Curve("s62_constant_linear", "P.T1", "linear"),
+                       Curve("s62_constant_nonlinear", "P.T1", "nonlinear", "--"))),
+    ("w at P (m)", (Curve("s62_constant_linear", "P.w", "linear"),
+                    Curve("s62_constant_nonlinear", "P.w", "nonlinear", "--"))))))
+FIGURES.append(Figure("fig11_coupled_constant", "Fig. 11: coupled vs constant heat flux", (
+    ("T1 at P (K/m)", (Curve("s62_constant_linear", "P.T1", "constant flux"),
+                       Curve("s62_coupled", "P.T1", "coupled (Galerkin T1)"),
+                       Curve("s62_coupled_literal", "P.T1", "coupled (Eq. 47 literally)", ":"))),
+    ("w at P (m)", (Curve("s62_constant_linear", "P.w", "constant flux"),
+                    Curve("s62_coupled", "P.w", "coupled (Galerkin T1)"),
+                    Curve("s62_coupled_literal", "P.w", "coupled (Eq. 47 literally)", ":"))))))
+
+
+def _linear_vs_nonlinear(h: "Histories") -> Outcome:
+    t, wl = h.xy("s62_constant_linear", "P.w")
+    tn, wn = h.xy("s62_constant_nonlinear", "P.w")
+    n = min(len(t), len(tn))
+    diff = float(np.max(np.abs(wl[:n] - wn[:n])))
+    scale = float(np.max(np.abs(wl[:n])))
+    rel = diff / scale if scale > 0 else float("inf")
+    return Outcome(f"max|w_lin - w_nl| / max|w_lin| = {rel:.3g}", verdict(rel < 0.05))
+
+
+CLAIMS.append(Claim(
+    "6.2-a", "Sec. 6.2, Fig. 10b", "the results of the linear and nonlinear models coincide "
+    "well; for a cantilevered plate the linear model is accurate",
+    "max |w_lin - w_nl| over the run relative to max |w_lin| (< 5 %)", _linear_vs_nonlinear,
+    reason="not yet investigated: whether the nonlinear drift is the root's thermal buckling "
+           "(clamped root holding the lateral expansion while T0 grows without emission) or a "
+           "defect"))
+
+
+def _growth(run: str, column: str, positive: bool, t0: float | None = None,
+            t1: float | None = None):
+    def evaluate(h: "Histories") -> Outcome:
+        g = h.growth(run, column, t0, t1)
+        if positive:
+            return Outcome(f"growth of the {column} amplitude {g} 1/s", verdict(g.exceeds(0.0)))
+        flat = np.isfinite(g.value) and abs(g.value) <= 2 * g.error + 1e-4
+        return Outcome(f"growth of the {column} amplitude {g} 1/s", verdict(flat))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "6.2-b", "Sec. 6.2, Fig. 11", "the constant heat-flux model cannot reveal the thermally "
+    "induced vibration: the vibration amplitude of the deflection is constant",
+    "growth rate of the w_P cycle amplitudes (|rate| within 2 errors + 1e-4 1/s)",
+    _growth("s62_constant_linear", "P.w", False, 1.5)))
+CLAIMS.append(Claim(
+    "6.2-c", "Sec. 6.2, Fig. 11", "with the thermal-structural coupling model the vibration "
+    "amplitudes of the temperature gradient and the deflection keep increasing",
+    "growth rate of the w_P cycle amplitudes (> 2 errors above 0)",
+    _growth("s62_coupled", "P.w", True, 1.5)))
+CLAIMS.append(Claim(
+    "6.2-c'", "Sec. 6.2, Fig. 11, Eq. (47) literally", "the same, with the paper's own "
+    "through-thickness model (b1 = 0: T1 algebraic, no lag)",
+    "growth rate of the w_P cycle amplitudes, literal Eq. (47)",
+    _growth("s62_coupled_literal", "P.w", True, 1.5)))
+
+# ## Sec. 7.1.1: a satellite and array in sunlight (Figs. 13-14)
+T711 = ("--t-end", "100")
+RUNS["s711_rftc"] = Run("satellite_array", ("--model", "rftc", *T711), cost=6)
+RUNS["s711_rfct"] = Run("satellite_array", ("--model", "rfct", *T711), cost=6)
+RUNS["s711_rftc_nx32"] = Run("satellite_array", ("--model", "rftc", "--nx", "32", *T711),
+                             ("--nx", "16"), cost=12)
+RUNS["s711_rftc_dt"] = Run("satellite_array", ("--model", "rftc", "--dt", "0.025", *T711),
+                           ("--dt", "0.025"), cost=12)
+FIGURES.append(Figure("fig13_rftc_rfct", "Fig. 13: w and T1 at P, RFTC vs RFCT", (
+    ("w at P (m)", (Curve("s711_rftc", "P.w", "RFTC"), Curve("s711_rfct", "P.w", "RFCT", "--"))),
+    ("T1 at P (K/m)", (Curve("s711_rftc", "P.T1", "RFTC"),
+                       Curve("s711_rfct", "P.T1", "RFCT", "--"))))))
+FIGURES.append(Figure("fig14_hub", "Fig. 14: hub v_z and omega_y, RFTC vs RFCT", (
+    ("v_z (m/s)", (Curve("s711_rftc", "hub.vz", "RFTC"), Curve("s711_rfct", "hub.vz", "RFCT", "--"))),
+    ("omega_y (rad/s)", (Curve("s711_rftc", "hub.wy", "RFTC"),
+                         Curve("s711_rfct", "hub.wy", "RFCT", "--"))))))
+
+
+def _growth_with_bars(run: str, column: str, refined: tuple[str, ...], positive: bool):
+    def evaluate(h: "Histories") -> Outcome:
+        g = spread(h.growth(run, column, 5.0), [h.growth(r, column, 5.0) for r in refined
+                                                 if r in h])
+        if positive:
+            return Outcome(f"growth of the {column} amplitude {g} 1/s (fit error and the "
+                           f"spread over {', '.join(refined)})",
+                           verdict(g.exceeds(0.0)))
+        flat = np.isfinite(g.value) and abs(g.value) <= 2 * g.error + 1e-4
+        return Outcome(f"growth of the {column} amplitude {g} 1/s", verdict(flat))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "7.1.1-a", "Sec. 7.1.1, Fig. 13", "the RFCT model cannot reveal the thermally induced "
+    "vibration: the vibration amplitude of the deflection is constant",
+    "growth rate of the w_P cycle amplitudes, RFCT", _growth("s711_rfct", "P.w", False, 5.0)))
+CLAIMS.append(Claim(
+    "7.1.1-b", "Sec. 7.1.1, Fig. 13", "the vibration amplitudes of the deflection and the "
+    "temperature gradient obtained by the RFTC model keep increasing",
+    "growth rate of the w_P cycle amplitudes, RFTC, with the spread over a 2x finer mesh and "
+    "a 2x smaller step", _growth_with_bars("s711_rftc", "P.w", ("s711_rftc_nx32", "s711_rftc_dt"),
+                                           True)))
+CLAIMS.append(Claim(
+    "7.1.1-c", "Sec. 7.1.1, Fig. 13", "(the same for the temperature gradient)",
+    "growth rate of the T1_P cycle amplitudes, RFTC",
+    _growth_with_bars("s711_rftc", "P.T1", ("s711_rftc_nx32", "s711_rftc_dt"), True)))
+CLAIMS.append(Claim(
+    "7.1.1-d", "Sec. 7.1.1, Fig. 14", "the vibration amplitudes of the angular velocity and "
+    "the centroidal velocity of the satellite obtained by the RFTC model also keep increasing",
+    "growth rate of the hub omega_y cycle amplitudes, RFTC",
+    _growth_with_bars("s711_rftc", "hub.wy", ("s711_rftc_nx32", "s711_rftc_dt"), True)))
+
+# ## Sec. 7.1.2: parameter analysis (Fig. 15)
+SWEEPS = {"solar-angle": ("45", "65", "80"), "specific-heat": ("460.5", "921", "1842"),
+          "damping": ("1e-4", "1e-3", "1e-2")}
+BASE = {"solar-angle": "65", "specific-heat": "921", "damping": "1e-4"}
+
+
+def sweep_run(name: str, value: str) -> str:
+    """The run of one sweep value (the base values are the Sec. 7.1.1 RFTC run)."""
+    return "s711_rftc" if value == BASE[name] else f"s712_{name}_{value}"
+
+
+for _name, _values in SWEEPS.items():
+    for _v in _values:
+        if _v != BASE[_name]:
+            RUNS[sweep_run(_name, _v)] = Run("satellite_array", ("--model", "rftc", f"--{_name}",
+                                                                 _v, *T711), cost=6)
+FIGURES.append(Figure("fig15_sweeps", "Fig. 15: omega_y of the hub for the three sweeps", tuple(
+    (f"omega_y, {name} (rad/s)", tuple(Curve(sweep_run(name, v), "hub.wy", f"{name} = {v}",
+                                             ("-", "--", ":")[i]) for i, v in enumerate(values)))
+    for name, values in SWEEPS.items())))
+
+
+def _sweep(name: str, measure: str, expect: str):
+    """Claim on the trend of the mean of w_P or the growth of omega_y along a sweep; expect
+    'decreasing'/'increasing' in the swept value."""
+    def evaluate(h: "Histories") -> Outcome:
+        vals = SWEEPS[name]
+        ms = []
+        for v in vals:
+            r = sweep_run(name, v)
+            if measure == "mean":
+                ms.append(h.mean(r, "P.w", 5.0))
+            else:
+                ms.append(h.growth(r, "hub.wy", 5.0))
+        if measure == "mean":           # "the average deflection": its size
+            ms = [Measure(abs(m.value), m.error) for m in ms]
+        diffs = [(b.value - a.value, np.hypot(a.error, b.error)) for a, b in zip(ms, ms[1:])]
+        sign = 1.0 if expect == "increasing" else -1.0
+        shown = all(sign * d > 2 * e for d, e in diffs)
+        text = ", ".join(f"{v}: {m}" for v, m in zip(vals, ms))
+        return Outcome(text, verdict(shown))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "7.1.2-a", "Sec. 7.1.2, Fig. 15a", "with the decrease of the solar angle, the average of "
+    "the deflection increases", "|mean w_P| over whole cycles (5 s to the end) at alpha_0 = "
+    "45, 65, 80 deg: decreasing in alpha_0, each step beyond 2 errors",
+    _sweep("solar-angle", "mean", "decreasing")))
+CLAIMS.append(Claim(
+    "7.1.2-b", "Sec. 7.1.2, Fig. 15a", "with the decrease of the solar angle, the thermally "
+    "induced vibration also decreases", "growth rate of the omega_y cycle amplitudes at "
+    "alpha_0 = 45, 65, 80 deg: increasing in alpha_0",
+    _sweep("solar-angle", "growth", "increasing")))
+CLAIMS.append(Claim(
+    "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
+    "coefficient k/(rho c)), the thermally induced vibration also weakens",
+    "growth rate of the omega_y cycle amplitudes at c = 460.5, 921, 1842: increasing in c",
+    _sweep("specific-heat", "growth", "increasing")))
+CLAIMS.append(Claim(
+    "7.1.2-d", "Sec. 7.1.2, Fig. 15c", "with the increase of the structural damping "
+    "coefficient, the vibration amplitude attenuates", "growth rate of the omega_y cycle "
+    "amplitudes at mu = 1e-4, 1e-3, 1e-2 1/s: decreasing in mu",
+    _sweep("damping", "growth", "decreasing")))
+
+# ## Sec. 7.1.3: a maneuvering satellite (Figs. 16-19)
+for _m in ("rftc", "rfct", "rfc"):
+    RUNS[f"s713_{_m}"] = Run("maneuver", ("--model", _m), cost=18)
+FIGURES.append(Figure("fig16_omega", "Fig. 16: prescribed omega_y (Eq. 54)", (
+    ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
+FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
+    ("w at P (m)", (Curve("s713_rftc", "P.w", "RFTC"), Curve("s713_rfct", "P.w", "RFCT", "--"),
+                    Curve("s713_rfc", "P.w", "RFC", ":"))),
+    ("T1 at P (K/m)", (Curve("s713_rftc", "P.T1", "RFTC"),
+                       Curve("s713_rfct", "P.T1", "RFCT", "--"))))))
+FIGURES.append(Figure("fig19_phase", "Fig. 19: phase diagrams of P", (
+    ("RFTC", (Curve("s713_rftc", "P.w", "RFTC"),)), ("RFCT", (Curve("s713_rfct", "P.w", "RFCT"),)),
+    ("RFC", (Curve("s713_rfc", "P.w", "RFC"),))), phase=True))
+FIGURES.append(Figure("fig17_stress", "Fig. 17: von Mises stress during the maneuver (RFTC)",
+                      pictures=tuple(("s713_rftc", 25.0 * k) for k in (1, 2, 4, 8))))
+
+
+def _maneuver_times() -> tuple[float, float]:
+    """(t_s, t_b) of the maneuver runs (the quick runs use t_b = 16 s)."""
+    t_b = 16.0 if QUICK else 200.0
+    return t_b / 8.0, t_b
+
+
+def _rfc_ramps(h: "Histories") -> Outcome:
+    t_s, t_b = _maneuver_times()
+    t, w = h.xy("s713_rfc", "P.w")
+    wd = np.gradient(w, t)
+    ramp = peak(*window(t, wd, 0.0, t_s))
+    steady = peak(*window(t, wd, t_s + 0.5 * (t_b - 2 * t_s), t_b - t_s))
+    ratio = steady.value / ramp.value if ramp.value > 0 else float("inf")
+    return Outcome(f"max|dw/dt| in the steady second half of the constant phase / in the first "
+                   f"ramp = {ratio:.3g}", verdict(ratio < 0.3))
+
+
+CLAIMS.append(Claim(
+    "7.1.3-a", "Sec. 7.1.3, Fig. 18", "in the RFC model, except for the acceleration and "
+    "deceleration phases of omega_y, the deflection of P maintains a small-amplitude vibration",
+    "max |dw_P/dt| in the second half of the constant-rate phase relative to the first ramp (< 0.3)",
+    _rfc_ramps))
+
+
+def _periodic(run: str, expect: bool):
+    def evaluate(h: "Histories") -> Outcome:
+        t_s, t_b = _maneuver_times()
+        rev = 2 * np.pi / (np.pi / 50.0)              # one hub revolution at omega_s: 100 s
+        if QUICK:
+            rev = t_b - 2 * t_s
+        t, T1 = h.xy(run, "P.T1")
+        c = lag_correlation(t, T1, min(rev, t_b - 2 * t_s - 1e-9) * 0.5, t_s, t_b - t_s)
+        var = float(np.std(window(t, T1, t_s, t_b - t_s)[1]))
+        ok = (c.value > 0.5 and var > 1.0) if expect else (var < 1.0 or c.value < 0.5)
+        return Outcome(f"T1_P: std {var:.3g} K/m in the constant phase, lag correlation "
+                       f"{c}", verdict(ok))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "7.1.3-b", "Sec. 7.1.3, Fig. 18", "for t < 200 s the RFTC model gives a periodic deflection "
+    "and a periodic variation of the temperature gradient", "T1_P in the constant-rate phase: "
+    "varies (std > 1 K/m) and repeats with the sun's sweep (lag correlation > 0.5)",
+    _periodic("s713_rftc", True)))
+CLAIMS.append(Claim(
+    "7.1.3-c", "Sec. 7.1.3, Fig. 18", "the deflection and the temperature gradient obtained by "
+    "the RFCT model show neither periodic variation nor amplitude growing",
+    "T1_P in the constant-rate phase: constant (std < 1 K/m)", _periodic("s713_rfct", False)))
+
+
+def _after_release(h: "Histories") -> Outcome:
+    _, t_b = _maneuver_times()
+    g = h.growth("s713_rftc", "P.w", t_b + 5.0)
+    return Outcome(f"growth of the w_P amplitude after t_b: {g} 1/s",
+                   verdict(g.exceeds(0.0)))
+
+
+CLAIMS.append(Claim(
+    "7.1.3-d", "Sec. 7.1.3, Fig. 18", "for t > 200 s, with the release of the applied angular "
+    "velocity, the amplitude of vibration obtained by the RFTC model keeps increasing slowly",
+    "growth rate of the w_P cycle amplitudes after t_b + 5 s (> 2 errors above 0)",
+    _after_release))
+
+
+def _phase(h: "Histories") -> Outcome:
+    t_s, t_b = _maneuver_times()
+    f_cut = 0.1                    # Hz: above the hub's sweep (0.01 Hz), below the array's
+    share = {m: high_frequency_fraction(*h.xy(f"s713_{m}", "P.w"), f_cut, t_s, t_b - t_s)
+             for m in ("rftc", "rfct", "rfc")}
+    ok = share["rftc"].value > share["rfct"].value and share["rftc"].value > share["rfc"].value
+    return Outcome("share of the w_P variance above 0.1 Hz in the constant phase: " +
+                   ", ".join(f"{k.upper()} {v}" for k, v in share.items()), verdict(ok))
+
+
+CLAIMS.append(Claim(
+    "7.1.3-e", "Sec. 7.1.3, Fig. 19", "the RFTC phase diagram shows low-frequency periodic "
+    "motion as well as the high-frequency thermally induced vibration, the RFCT one low-"
+    "frequency thermal vibrations on the RFC motion, the RFC one a periodic motion without "
+    "vibration", "share of the w_P variance above 0.1 Hz (RFTC largest)", _phase))
+
+# ## Sec. 7.2: deployment of the array (Figs. 20-28)
+RUNS["s72_basic"] = Run("deploy_array", (), cost=40)
+RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), cost=25)
+RUNS["s72_no_thermal"] = Run("deploy_array", ("--thermal", "off"), cost=30)
+RUNS["s72_fast"] = Run("deploy_array", ("--drive", "fast"), cost=40)
+RUNS["s72_slow"] = Run("deploy_array", ("--drive", "slow"), cost=40)
+RUNS["s72_basic_dt"] = Run("deploy_array", ("--dt", "0.025"), ("--dt", "0.05"), cost=80)
+FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
+                      pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
+FIGURES.append(Figure("fig22_gradients", "Fig. 22: T1 at P, B, Q", (
+    ("T1 (K/m)", (Curve("s72_basic", "P.T1", "P"), Curve("s72_basic", "B.T1", "B", "--"),
+                  Curve("s72_basic", "Q.T1", "Q", ":"))),)))
+FIGURES.append(Figure("fig23_contact_pictures", "Fig. 23: contact (left) and no contact at t = 30 s",
+                      pictures=(("s72_basic", 30.0), ("s72_no_contact", 30.0))))
+FIGURES.append(Figure("fig24_contact", "Fig. 24: x of B and P with and without contact", (
+    ("x_B (m)", (Curve("s72_basic", "B.x", "contact"), Curve("s72_no_contact", "B.x", "no contact", "--"))),
+    ("x_P (m)", (Curve("s72_basic", "P.x", "contact"), Curve("s72_no_contact", "P.x", "no contact", "--"))))))
+FIGURES.append(Figure("fig25_thermal", "Fig. 25a: z of Q, thermal vs no thermal", (
+    ("z_Q (m)", (Curve("s72_basic", "Q.z", "thermal"), Curve("s72_no_thermal", "Q.z", "no thermal", "--"))),)))
+FIGURES.append(Figure("fig26_deflection", "Fig. 26: deflection of P, thermal vs no thermal", tuple(
+    (f"{c} at P (m)", (Curve("s72_basic", f"P.{c}", "thermal"),
+                       Curve("s72_no_thermal", f"P.{c}", "no thermal", "--"))) for c in "uvw")))
+FIGURES.append(Figure("fig27_drives", "Fig. 27: drive d(t) of Eq. (55), three speeds", (
+    ("d (m)", (Curve("s72_basic", "drive.d", "basic"), Curve("s72_fast", "drive.d", "fast", "--"),
+               Curve("s72_slow", "drive.d", "slow", ":"))),)))
+FIGURES.append(Figure("fig28_drives", "Fig. 28: x and v_x of P, three drive speeds", (
+    ("x_P (m)", (Curve("s72_basic", "P.x", "basic"), Curve("s72_fast", "P.x", "fast", "--"),
+                 Curve("s72_slow", "P.x", "slow", ":"))),
+    ("v_x at P (m/s)", (Curve("s72_basic", "P.vx", "basic"), Curve("s72_fast", "P.vx", "fast", "--"),
+                        Curve("s72_slow", "P.vx", "slow", ":"))))))
+
+
+def _shadow_exit(h: "Histories") -> Outcome:
+    t, T1 = h.xy("s72_basic", "P.T1")
+    level = 0.01 * float(np.max(np.abs(T1))) if len(T1) else float("nan")
+    tp = first_time(t, np.abs(T1), level)
+    if "s72_basic_dt" in h:
+        tp = spread(tp, [first_time(*h.xy("s72_basic_dt", "P.T1"), level)])
+    expect = 50.0
+    ok = np.isfinite(tp.value) and abs(tp.value - expect) <= max(0.2 * expect, 2 * tp.error)
+    return Outcome(f"T1_P first exceeds 1 % of its peak at t = {tp} s", verdict(ok))
+
+
+CLAIMS.append(Claim(
+    "7.2-a", "Sec. 7.2, Fig. 22", "for t < 50 s, the temperature gradient at point P has a zero "
+    "value: P is in the shadow region", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
+    _shadow_exit))
+
+
+def _heating_rates(h: "Histories") -> Outcome:
+    t, TB = h.xy("s72_basic", "B.T1")
+    _, TQ = h.xy("s72_basic", "Q.T1")
+    t_end = float(t[-1])
+    k = t <= 0.25 * t_end
+    rB = np.polyfit(t[k], TB[k], 1)[0] if k.sum() > 2 else float("nan")
+    rQ = np.polyfit(t[k], TQ[k], 1)[0] if k.sum() > 2 else float("nan")
+    return Outcome(f"mean dT1/dt over the first quarter of the run: B {rB:.3g}, Q {rQ:.3g} K/(m s)",
+                   verdict(rB < rQ))
+
+
+CLAIMS.append(Claim(
+    "7.2-b", "Sec. 7.2, Fig. 22", "since one of the plates connecting the point B is in the "
+    "shadow region at the initial stage, the temperature gradient rate at point B is lower "
+    "than that at point Q", "mean dT1/dt over the first quarter of the run, B < Q",
+    _heating_rates))
+
+
+def _final_gradients(h: "Histories") -> Outcome:
+    vals = [h[("s72_basic")][f"{p}.T1"][-1] for p in "PBQ"]
+    rel = (max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300)
+    return Outcome(f"T1 at the end: P {vals[0]:.4g}, B {vals[1]:.4g}, Q {vals[2]:.4g} K/m "
+                   f"(spread {rel:.2g} of the mean)", verdict(rel < 0.05))
+
+
+CLAIMS.append(Claim(
+    "7.2-c", "Sec. 7.2, Fig. 22", "finally, the solar panels are fully deployed, and the "
+    "temperature gradients of the three points are the same",
+    "spread of T1 at P, B, Q at the end of the run (< 5 % of the mean)", _final_gradients))
+
+
+def _penetration(run: str, expect_inside: bool):
+    def evaluate(h: "Histories") -> Outcome:
+        xb, xp = minimum(*h.xy(run, "B.x")), minimum(*h.xy(run, "P.x"))
+        inside = min(xb.value, xp.value) < 1.0 - 0.01     # the satellite face is x = 1 m
+        ok = inside if expect_inside else not inside
+        return Outcome(f"min x_B {xb} m, min x_P {xp} m", verdict(ok))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "7.2.1-a", "Sec. 7.2.1, Figs. 23-24", "without contact, the coordinates x of B and P fall "
+    "below 1: the panels penetrate into the satellite", "min x_B, min x_P without contact "
+    "(< 0.99 m)", _penetration("s72_no_contact", True)))
+CLAIMS.append(Claim(
+    "7.2.1-b", "Sec. 7.2.1, Fig. 23a", "with contact the solar array deploys properly without "
+    "overpenetration", "min x_B, min x_P with contact (>= 0.99 m)",
+    _penetration("s72_basic", False)))
+
+
+def _both_elements(h: "Histories") -> Outcome:
+    d = h["s72_basic"]
+    sts, strs = float(np.max(d["sts.force"])), float(np.max(d["strs.force"]))
+    return Outcome(f"peak normal force STS {sts:.3g} N, STRS {strs:.3g} N",
+                   verdict(sts > 0 and strs > 0))
+
+
+CLAIMS.append(Claim(
+    "7.2.1-c", "Sec. 7.2.1", "the deployment requires a combination of STS and STRS contact "
+    "elements to avoid mutual penetration", "both the panel-panel (STS) and the panel-satellite "
+    "(STRS) force are non-zero at some time", _both_elements,
+    reason="not yet investigated: STRS was never active in earlier runs; the paper's "
+           "s0 = 0.25 L^P cos(theta_0/2) as the initial x of D is a candidate configuration"))
+
+
+def _converge_after_contact(h: "Histories") -> Outcome:
+    a, b = h["s72_basic"], h["s72_no_contact"]
+    n = min(len(a["t"]), len(b["t"]))
+    d = abs(a["P.x"][n - 1] - b["P.x"][n - 1])
+    return Outcome(f"|x_P(contact) - x_P(no contact)| at the end = {d:.3g} m",
+                   verdict(d < 0.01))
+
+
+CLAIMS.append(Claim(
+    "7.2.1-d", "Sec. 7.2.1, Fig. 24", "after the contact no longer occurs, the curves of the two "
+    "contact models gradually tend to be consistent", "|x_P(contact) - x_P(none)| at the end "
+    "(< 1 cm)", _converge_after_contact))
+
+
+def _deployed_time(h: "Histories") -> Outcome:
+    t, z = h.xy("s72_basic", "Q.z")
+    _, zb = h.xy("s72_basic", "B.z")
+    settled = (np.abs(z) < 0.02) & (np.abs(zb) < 0.02)
+    last_out = np.flatnonzero(~settled)
+    td = float(t[last_out[-1] + 1]) if len(last_out) and last_out[-1] + 1 < len(t) else (
+        float(t[0]) if not len(last_out) else float("nan"))
+    expect = 120.0
+    ok = np.isfinite(td) and abs(td - expect) <= 0.1 * expect
+    return Outcome(f"B and Q stay within 2 cm of the deployed plane z = 0 from t = {td:.4g} s",
+                   verdict(ok))
+
+
+CLAIMS.append(Claim(
+    "7.2.1-e", "Sec. 7.2.1, Fig. 24", "the solar array is fully deployed at t = 120 s",
+    "deployed := B and Q within 2 cm of the deployed plane z = 0 from then on (120 s +- 10 %)",
+    _deployed_time))
+
+
+def _expansion(h: "Histories") -> Outcome:
+    th, no = h["s72_basic"], h["s72_no_thermal"]
+    u, v = th["P.u"][-1], th["P.v"][-1]
+    u0, v0 = no["P.u"][-1], no["P.v"][-1]
+    ok = u > 0 and v > 0 and abs(u0) < 0.1 * abs(u) and abs(v0) < 0.1 * abs(v)
+    return Outcome(f"at the end: thermal u {u:.3g}, v {v:.3g} m; no thermal u {u0:.3g}, "
+                   f"v {v0:.3g} m", verdict(ok))
+
+
+CLAIMS.append(Claim(
+    "7.2.2-a", "Sec. 7.2.2, Fig. 26", "the values of u and v remain zero in the no thermal "
+    "model, but eventually exhibit positive expansion in the thermal model",
+    "u_P, v_P at the end: > 0 with heat, < 10 % of that without", _expansion))
+
+
+def _after_deployment_amplitude(h: "Histories") -> Outcome:
+    t_end = float(h["s72_basic"]["t"][-1])
+    t3 = min(120.0, 0.5 * t_end)
+    a = peak(*window(*h.xy("s72_basic", "P.w"), t3, None))
+    b = peak(*window(*h.xy("s72_no_thermal", "P.w"), t3, None))
+    return Outcome(f"max|w_P| after deployment: thermal {a} m, no thermal {b} m",
+                   verdict(a.value > b.value))
+
+
+CLAIMS.append(Claim(
+    "7.2.2-b", "Sec. 7.2.2, Fig. 26", "when the solar array is fully deployed, the vibration "
+    "amplitude of the thermal model is greater than that of the no thermal model",
+    "max |w_P| after t = 120 s, thermal > no thermal", _after_deployment_amplitude))
+
+
+def _drive_amplitude(h: "Histories") -> Outcome:
+    ends = {"fast": 60.0, "basic": 120.0, "slow": 180.0}
+    amps = {}
+    for k, t3 in ends.items():
+        t, vx = h.xy(f"s72_{k}", "P.vx")
+        amps[k] = peak(*window(t, vx, t3, None))
+    ok = amps["slow"].value > amps["basic"].value > amps["fast"].value
+    return Outcome("max|v_x at P| after the drive stops: " + ", ".join(
+        f"{k} {v}" for k, v in amps.items()) + " m/s", verdict(ok))
+
+
+CLAIMS.append(Claim(
+    "7.2.3-a", "Sec. 7.2.3, Fig. 28", "the thermal stress increases with decreasing drive speed, "
+    "resulting in a greater amplitude of oscillation, especially when the plates are fully "
+    "deployed", "max |v_x at P| after the drive stops: slow > basic > fast", _drive_amplitude))
+
+
+# ## Running, drawing, checking
+def code_key(run: Run, quick: bool) -> str:
+    """Hash of everything a run's outputs depend on."""
+    import dolfinx
+    h = hashlib.sha256()
+    h.update(json.dumps([run.script, run.args, run.quick if quick else None, quick,
+                         dolfinx.__version__, sys.version_info[:2]]).encode())
+    files = [ROOT / "scripts" / f"{run.script}.py", ROOT / "pyproject.toml"]
+    for pkg in ("rftc_fem", "forms", "meshes"):
+        files += sorted((ROOT / pkg).glob("*.py"))
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def command(run: Run, out: Path, quick: bool) -> list[str]:
+    cmd = [sys.executable, str(ROOT / "scripts" / f"{run.script}.py"), *run.args]
+    if quick:
+        cmd += ["--quick", *run.quick]
+    return cmd + ["--out", str(out), "--no-progress"]
+
+
+def _child_env() -> dict:
+    """The environment of a run: no MPI job variables, so the child starts as a singleton."""
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("OMPI_COMM", "OMPI_MCA_orte", "PMIX_", "PMI_", "PRTE_"))
+           or k.startswith("OMPI_ALLOW")}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
+
+
+def execute(name: str, run: Run, base: Path, quick: bool) -> dict:
+    """Run one scene unless an identical completed run is there; returns its record."""
+    out = base / "runs" / name
+    key = code_key(run, quick)
+    stamp = out / "paper_key.txt"
+    summary = out / "summary.json"
+    if stamp.is_file() and stamp.read_text() == key and summary.is_file():
+        s = json.loads(summary.read_text())
+        if s.get("status") == "completed":
+            return {"name": name, "reused": True, "status": "completed", "returncode": 0,
+                    "wall_time_s": s.get("wall_time_s")}
+    if out.exists():
+        shutil.rmtree(out)
+    log = base / "logs" / f"{name}.txt"
+    log.parent.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    with open(log, "w") as fh:
+        proc = subprocess.run(command(run, out, quick), cwd=ROOT, env=_child_env(), stdout=fh,
+                              stderr=subprocess.STDOUT)
+    wall = time.perf_counter() - start
+    status = "missing summary.json"
+    if summary.is_file():
+        status = json.loads(summary.read_text()).get("status", "?")
+        if proc.returncode == 0 and status == "completed":
+            stamp.write_text(key)
+    return {"name": name, "reused": False, "status": status, "returncode": proc.returncode,
+            "wall_time_s": wall}
+
+
+def schedule(names: list[str], workers: int) -> list[list[str]]:
+    """Longest first onto the least loaded worker (the same answer on every rank)."""
+    load = [0.0] * workers
+    plan: list[list[str]] = [[] for _ in range(workers)]
+    for n in sorted(names, key=lambda n: (-RUNS[n].cost, n)):
+        w = int(np.argmin(load))
+        plan[w].append(n)
+        load[w] += RUNS[n].cost
+    return plan
+
+
+class Histories:
+    """Probe histories of the runs (loaded on first use); ``h[name]`` is a dict of columns."""
+
+    def __init__(self, base: Path, done: set[str]) -> None:
+        self.base, self.done, self._cache = base, done, {}
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.done
+
+    def __getitem__(self, name: str) -> dict[str, np.ndarray]:
+        if name not in self.done:
+            raise KeyError(f"run {name} has no completed output (not run, or it failed)")
+        if name not in self._cache:
+            d = np.genfromtxt(self.base / "runs" / name / "probes.csv", delimiter=",",
+                              names=True, deletechars="")
+            self._cache[name] = {k: np.atleast_1d(d[k]) for k in d.dtype.names}
+        return self._cache[name]
+
+    def xy(self, name: str, column: str) -> tuple[np.ndarray, np.ndarray]:
+        d = self[name]
+        return d["t"], d[column]
+
+    def growth(self, name: str, column: str, t0: float | None = None,
+               t1: float | None = None) -> Measure:
+        return growth_rate(*self.xy(name, column), t0, t1)
+
+    def mean(self, name: str, column: str, t0: float | None = None) -> Measure:
+        return mean(*self.xy(name, column), t0)
+
+    def amplitude(self, name: str, column: str, t0: float | None = None) -> Measure:
+        return amplitude(*self.xy(name, column), t0)
+
+
+def draw(fig: Figure, h: Histories, base: Path) -> str:
+    """Write one paper figure; returns a note on what is missing ('' if complete)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    missing = sorted({c.run for _, cs in fig.panels for c in cs if c.run not in h} |
+                     {r for r, _ in fig.pictures if r not in h})
+    path = base / f"{fig.name}.png"
+    if fig.pictures:
+        pics = [(r, t, base / "runs" / r / f"picture_t{t:g}.png") for r, t in fig.pictures]
+        pics = [p for p in pics if p[2].is_file()]
+        if not pics:
+            return f"no pictures ({', '.join(missing) or 'none written'})"
+        f, axes = plt.subplots(1, len(pics), figsize=(4.5 * len(pics), 4), squeeze=False)
+        for ax, (r, t, p) in zip(axes[0], pics):
+            ax.imshow(plt.imread(p))
+            ax.set_title(f"{r}, t = {t:g} s", fontsize=9)
+            ax.axis("off")
+    else:
+        f, axes = plt.subplots(len(fig.panels), 1, figsize=(7.5, 2.6 * len(fig.panels)),
+                               squeeze=False, sharex=not fig.phase)
+        for ax, (ylabel, curves) in zip(axes[:, 0], fig.panels):
+            for c in curves:
+                if c.run not in h:
+                    continue
+                t, y = h.xy(c.run, c.column)
+                if fig.phase:
+                    ax.plot(y, np.gradient(y, t), c.style, lw=0.6, label=c.label)
+                    ax.set_xlabel(f"{c.column} (m)")
+                    ax.set_ylabel(f"d{c.column}/dt (m/s)")
+                else:
+                    ax.plot(t, y, c.style, lw=1.0, label=c.label)
+                    ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+            if (len(curves) > 1 or fig.phase) and any(c.run in h for c in curves):
+                ax.legend(fontsize=8)
+        if not fig.phase:
+            axes[-1, 0].set_xlabel("t (s)")
+    f.suptitle(fig.title + (f"  [missing: {', '.join(missing)}]" if missing else ""), fontsize=10)
+    f.tight_layout()
+    f.savefig(path, dpi=110)
+    plt.close(f)
+    return f"missing runs: {', '.join(missing)}" if missing else ""
+
+
+def check(claim: Claim, h: Histories) -> Outcome:
+    try:
+        return claim.evaluate(h)
+    except KeyError as err:
+        return Outcome("n/a", "not evaluated", str(err.args[0]))
+    except Exception as err:  # a claim must not stop the others: report it as such
+        return Outcome("n/a", "not evaluated", f"{type(err).__name__}: {err}")
+
+
+def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]],
+           figures: dict[str, str], wall: float, quick: bool) -> str:
+    """docs/paper.md: per claim the paper's words, our number, the verdict and the reason."""
+    counts: dict[str, int] = {}
+    for _, o in outcomes:
+        counts[o.verdict] = counts.get(o.verdict, 0) + 1
+    lines = ["# The paper's claims, checked", "",
+             "Generated by `make paper" + ("-quick" if quick else "") + "` (scripts/paper.py) "
+             "from the runs' probe histories; do not edit by hand.", "",
+             f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
+             f"({sum(not r['reused'] for r in records)} runs made, "
+             f"{sum(r['reused'] for r in records)} reused). Verdicts: " +
+             ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + ".", "",
+             *(["**Quick runs** (each script's `--quick`: coarse meshes, seconds instead of "
+                "the paper's durations): this checks the pipeline, the verdicts are not the "
+                "paper's.", ""] if quick else []),
+             "| claim | where | the paper says | quantity | rftc-fem | verdict |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for c, o in outcomes:
+        lines.append(f"| {c.id} | {c.where} | {c.words} | {c.quantity} | {o.measure} | "
+                     f"**{o.verdict}**{': ' + o.detail if o.detail else ''} |")
+    nots = [(c, o) for c, o in outcomes if o.verdict != "reproduced"]
+    if nots:
+        lines += ["", "## Why not", ""]
+        for c, o in nots:
+            lines.append(f"- **{c.id}** ({o.verdict}): {c.reason or 'not yet investigated'}")
+    lines += ["", "## Runs", "", "| run | command | status | wall time (s) |", "| --- | --- | --- | --- |"]
+    for r in sorted(records, key=lambda r: r["name"]):
+        run = RUNS[r["name"]]
+        cmd = " ".join([f"scripts/{run.script}.py", *run.args, *(("--quick", *run.quick) if quick else ())])
+        wt = r.get("wall_time_s")
+        lines.append(f"| {r['name']} | `{cmd}` | {r['status']}{' (reused)' if r['reused'] else ''} "
+                     f"| {wt:.0f} |" if wt is not None else f"| {r['name']} | `{cmd}` | {r['status']} | |")
+    lines += ["", "## Figures", ""]
+    for name, note in figures.items():
+        lines.append(f"- `{name}.png`" + (f": {note}" if note else ""))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    global QUICK
+    p = argparse.ArgumentParser(description="Regenerate the paper's figures and check its claims",
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--out", type=Path, default=Path("results") / "paper", help="output directory")
+    p.add_argument("--quick", action="store_true", help="every script's --quick run (CI)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                   help="runs side by side on one machine (under mpirun: one per rank)")
+    p.add_argument("--only", nargs="*", default=None,
+                   help="only runs whose name starts with one of these (e.g. s61 s72_basic)")
+    p.add_argument("--docs", action="store_true",
+                   help="also write docs/paper.md (full runs only)")
+    args = p.parse_args(argv)
+    if args.jobs < 1:
+        p.error(f"--jobs must be at least 1, got {args.jobs}")
+    if args.docs and args.quick:
+        p.error("--docs takes the full runs; drop --quick")
+    QUICK = args.quick
+    comm = MPI.COMM_WORLD
+    base = args.out.resolve()
+    names = [n for n in RUNS if args.only is None or any(n.startswith(o) for o in args.only)]
+    start = time.perf_counter()
+    if comm.size > 1:                         # groups of one rank, each with its share
+        group = comm.Split(color=comm.rank, key=0)
+        mine = schedule(names, comm.size)[comm.rank]
+        records = [execute(n, RUNS[n], base, args.quick) for n in mine]
+        group.Free()
+        records = [r for rs in comm.allgather(records) for r in rs]
+    else:
+        plan = schedule(names, args.jobs)
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            futures = [pool.submit(lambda ns: [execute(n, RUNS[n], base, args.quick) for n in ns],
+                                   ns) for ns in plan]
+            records = [r for f in futures for r in f.result()]
+    wall = time.perf_counter() - start
+    if comm.rank != 0:
+        return 0
+    done = {r["name"] for r in records if r["status"] == "completed"}
+    h = Histories(base, done)
+    figures = {f.name: draw(f, h, base) for f in FIGURES}
+    outcomes = [(c, check(c, h)) for c in CLAIMS]
+    text = report(base, records, outcomes, figures, wall, args.quick)
+    (base / "paper.md").write_text(text)
+    (base / "claims.json").write_text(json.dumps(
+        [{"id": c.id, "where": c.where, "words": c.words, "quantity": c.quantity,
+          "measure": o.measure, "verdict": o.verdict, "detail": o.detail, "reason": c.reason}
+         for c, o in outcomes], indent=2) + "\n")
+    if args.docs:
+        (ROOT / "docs" / "paper.md").write_text(text)
+    failed = [r for r in records if r["status"] != "completed"]
+    for r in records:
+        print(f"{r['name']:28s} {r['status']}{' (reused)' if r['reused'] else ''}")
+    unevaluated = [c.id for c, o in outcomes if o.verdict == "not evaluated"]
+    drawn = [n for n, note in figures.items() if (base / f"{n}.png").is_file()]
+    print(f"paper: {len(records) - len(failed)}/{len(records)} runs completed, "
+          f"{len(drawn)}/{len(FIGURES)} figures, {len(CLAIMS) - len(unevaluated)}/{len(CLAIMS)} "
+          f"claims evaluated -> {base / 'paper.md'} ({wall:.0f} s)")
+    if failed:
+        return 3
+    if args.only is None and (unevaluated or len(drawn) < len(FIGURES)):
+        print(f"paper: not evaluated: {', '.join(unevaluated) or '-'}; figures missing: "
+              f"{', '.join(sorted(set(figures) - set(drawn))) or '-'}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+# The paper pipeline (scripts/paper.py): its schedule, its reuse of unchanged runs, and that
+# every figure and claim names runs that exist. The pipeline itself runs in CI as
+# `make paper-quick`, which fails unless every figure is drawn and every claim evaluated.
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from conftest import load_script
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_script("paper")
+
+
+@pytest.mark.serial
+def test_every_figure_and_claim_names_existing_runs(paper):
+    runs = set(paper.RUNS)
+    for f in paper.FIGURES:
+        assert {c.run for _, cs in f.panels for c in cs} | {r for r, _ in f.pictures} <= runs, f.name
+    ids = [c.id for c in paper.CLAIMS]
+    assert len(ids) == len(set(ids))
+    assert all(c.words and c.quantity and c.where for c in paper.CLAIMS)
+
+
+@pytest.mark.serial
+def test_schedule_longest_first_balanced(paper):
+    names = list(paper.RUNS)
+    plan = paper.schedule(names, 3)
+    assert sorted(n for ns in plan for n in ns) == sorted(names)      # each run once
+    assert plan == paper.schedule(list(reversed(names)), 3)          # same on every rank
+    loads = [sum(paper.RUNS[n].cost for n in ns) for ns in plan]
+    largest = max(r.cost for r in paper.RUNS.values())
+    assert max(loads) - min(loads) <= largest                       # LPT bound
+
+
+@pytest.mark.serial
+def test_unchanged_run_is_reused_changed_one_is_not(paper, tmp_path):
+    run = paper.Run("verification", ("clamped-plate", "--nx", "4", "--ny", "4"))
+    first = paper.execute("v", run, tmp_path, quick=False)
+    assert first["status"] == "completed" and not first["reused"]
+    again = paper.execute("v", run, tmp_path, quick=False)
+    assert again["reused"]
+    changed = paper.Run("verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
+    third = paper.execute("v", changed, tmp_path, quick=False)
+    assert not third["reused"] and third["status"] == "completed"
+    s = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text())
+    assert s["status"] == "completed"
