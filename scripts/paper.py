@@ -43,7 +43,7 @@ from typing import Callable
 import numpy as np
 from mpi4py import MPI
 
-from rftc_fem.analysis import NAN, Measure, amplitude, first_time, growth_rate, \
+from rftc_fem.analysis import Measure, amplitude, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -169,6 +169,9 @@ FIGURES.append(Figure("fig11_coupled_constant", "Fig. 11: coupled vs constant he
                     Curve("s62_coupled_literal", "P.w", "coupled (Eq. 47 literally)", ":"))))))
 
 
+RUNS["s62_root_buckling"] = Run("root_buckling")
+
+
 def _linear_vs_nonlinear(h: "Histories") -> Outcome:
     t, wl = h.xy("s62_constant_linear", "P.w")
     tn, wn = h.xy("s62_constant_nonlinear", "P.w")
@@ -176,16 +179,31 @@ def _linear_vs_nonlinear(h: "Histories") -> Outcome:
     diff = float(np.max(np.abs(wl[:n] - wn[:n])))
     scale = float(np.max(np.abs(wl[:n])))
     rel = diff / scale if scale > 0 else float("inf")
-    return Outcome(f"max|w_lin - w_nl| / max|w_lin| = {rel:.3g}", verdict(rel < 0.05))
+    detail = ""
+    cl, cn = cycles(t, wl, 1.5), cycles(tn, wn, 1.5)
+    if cl is not None and cn is not None and "s62_root_buckling" in h:
+        T_cr = h.summary("s62_root_buckling")["T_cr_K"]
+        k = min(len(cl.means), len(cn.means))
+        parted = np.flatnonzero(np.abs(cn.means[:k] / cl.means[:k] - 1.0) > 0.1)
+        if len(parted):
+            t_p = float(cn.times[parted[0]])
+            T0 = float(np.interp(t_p, tn, h["s62_constant_nonlinear"]["P.T0"]))
+            detail = (f"the cycle means part by 10 % at t = {t_p:.3g} s, T0 = {T0:.3g} K = "
+                      f"{T0 / T_cr:.2f} T_cr (root buckling temperature T_cr = {T_cr:.3g} K)")
+    return Outcome(f"max|w_lin - w_nl| / max|w_lin| = {rel:.3g}", verdict(rel < 0.05), detail)
 
 
 CLAIMS.append(Claim(
     "6.2-a", "Sec. 6.2, Fig. 10b", "the results of the linear and nonlinear models coincide "
     "well; for a cantilevered plate the linear model is accurate",
     "max |w_lin - w_nl| over the run relative to max |w_lin| (< 5 %)", _linear_vs_nonlinear,
-    reason="not yet investigated: whether the nonlinear drift is the root's thermal buckling "
-           "(clamped root holding the lateral expansion while T0 grows without emission) or a "
-           "defect"))
+    reason="the clamped root holds the plate's lateral thermal expansion, and with no "
+           "emission T0 grows by q+/(rho c h) = 3.15 K/s without bound: the root is squeezed "
+           "along y by E alpha T0/(1 - nu), which softens the nonlinear plate (Eq. 6) in "
+           "bending, not the linear one. scripts/root_buckling.py computes the temperature at "
+           "which the root buckles (linear buckling of the nonlinear plate about its flat "
+           "pre-buckling state); the nonlinear deflection drifts from the linear one as T0 "
+           "approaches it (the detail gives the fraction of T_cr at which they part)"))
 
 
 def _growth(run: str, column: str, positive: bool, t0: float | None = None,
@@ -333,7 +351,7 @@ CLAIMS.append(Claim(
 
 # ## Sec. 7.1.3: a maneuvering satellite (Figs. 16-19)
 for _m in ("rftc", "rfct", "rfc"):
-    RUNS[f"s713_{_m}"] = Run("maneuver", ("--model", _m), cost=18)
+    RUNS[f"s713_{_m}"] = Run("maneuver", ("--model", _m), ("--pictures", "2", "4"), cost=18)
 FIGURES.append(Figure("fig16_omega", "Fig. 16: prescribed omega_y (Eq. 54)", (
     ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
 FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
@@ -429,12 +447,14 @@ CLAIMS.append(Claim(
     "vibration", "share of the w_P variance above 0.1 Hz (RFTC largest)", _phase))
 
 # ## Sec. 7.2: deployment of the array (Figs. 20-28)
-RUNS["s72_basic"] = Run("deploy_array", (), cost=40)
-RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), cost=25)
+RUNS["s72_basic"] = Run("deploy_array", (), ("--pictures", "0.5", "1"), cost=40)
+RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), ("--pictures", "1"), cost=25)
 RUNS["s72_no_thermal"] = Run("deploy_array", ("--thermal", "off"), cost=30)
 RUNS["s72_fast"] = Run("deploy_array", ("--drive", "fast"), cost=40)
 RUNS["s72_slow"] = Run("deploy_array", ("--drive", "slow"), cost=40)
 RUNS["s72_basic_dt"] = Run("deploy_array", ("--dt", "0.025"), ("--dt", "0.05"), cost=80)
+RUNS["s72_basic_nx8"] = Run("deploy_array", ("--nx", "8"), ("--nx", "4"), cost=80)
+REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 numbers
 FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
                       pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
 FIGURES.append(Figure("fig22_gradients", "Fig. 22: T1 at P, B, Q", (
@@ -464,8 +484,7 @@ def _shadow_exit(h: "Histories") -> Outcome:
     t, T1 = h.xy("s72_basic", "P.T1")
     level = 0.01 * float(np.max(np.abs(T1))) if len(T1) else float("nan")
     tp = first_time(t, np.abs(T1), level)
-    if "s72_basic_dt" in h:
-        tp = spread(tp, [first_time(*h.xy("s72_basic_dt", "P.T1"), level)])
+    tp = spread(tp, [first_time(*h.xy(r, "P.T1"), level) for r in REFINED_72 if r in h])
     expect = 50.0
     ok = np.isfinite(tp.value) and abs(tp.value - expect) <= max(0.2 * expect, 2 * tp.error)
     return Outcome(f"T1_P first exceeds 1 % of its peak at t = {tp} s", verdict(ok))
@@ -482,9 +501,11 @@ def _heating_rates(h: "Histories") -> Outcome:
     _, TQ = h.xy("s72_basic", "Q.T1")
     t_end = float(t[-1])
     k = t <= 0.25 * t_end
-    rB = np.polyfit(t[k], TB[k], 1)[0] if k.sum() > 2 else float("nan")
-    rQ = np.polyfit(t[k], TQ[k], 1)[0] if k.sum() > 2 else float("nan")
-    return Outcome(f"mean dT1/dt over the first quarter of the run: B {rB:.3g}, Q {rQ:.3g} K/(m s)",
+    # |T1|: the panels of the zig-zag face alternately up and down in their material frame
+    rB = np.polyfit(t[k], np.abs(TB[k]), 1)[0] if k.sum() > 2 else float("nan")
+    rQ = np.polyfit(t[k], np.abs(TQ[k]), 1)[0] if k.sum() > 2 else float("nan")
+    return Outcome(f"mean d|T1|/dt over the first quarter of the run: B {rB:.3g}, Q {rQ:.3g} "
+                   "K/(m s)",
                    verdict(rB < rQ))
 
 
@@ -496,7 +517,7 @@ CLAIMS.append(Claim(
 
 
 def _final_gradients(h: "Histories") -> Outcome:
-    vals = [h[("s72_basic")][f"{p}.T1"][-1] for p in "PBQ"]
+    vals = [abs(h["s72_basic"][f"{p}.T1"][-1]) for p in "PBQ"]
     rel = (max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300)
     return Outcome(f"T1 at the end: P {vals[0]:.4g}, B {vals[1]:.4g}, Q {vals[2]:.4g} K/m "
                    f"(spread {rel:.2g} of the mean)", verdict(rel < 0.05))
@@ -505,12 +526,13 @@ def _final_gradients(h: "Histories") -> Outcome:
 CLAIMS.append(Claim(
     "7.2-c", "Sec. 7.2, Fig. 22", "finally, the solar panels are fully deployed, and the "
     "temperature gradients of the three points are the same",
-    "spread of T1 at P, B, Q at the end of the run (< 5 % of the mean)", _final_gradients))
+    "spread of |T1| at P, B, Q at the end of the run (< 5 % of the mean)", _final_gradients))
 
 
-def _penetration(run: str, expect_inside: bool):
+def _penetration(run: str, expect_inside: bool, refined: tuple[str, ...] = ()):
     def evaluate(h: "Histories") -> Outcome:
-        xb, xp = minimum(*h.xy(run, "B.x")), minimum(*h.xy(run, "P.x"))
+        xb, xp = (spread(minimum(*h.xy(run, c)), [minimum(*h.xy(r, c)) for r in refined if r in h])
+                  for c in ("B.x", "P.x"))
         inside = min(xb.value, xp.value) < 1.0 - 0.01     # the satellite face is x = 1 m
         ok = inside if expect_inside else not inside
         return Outcome(f"min x_B {xb} m, min x_P {xp} m", verdict(ok))
@@ -524,7 +546,7 @@ CLAIMS.append(Claim(
 CLAIMS.append(Claim(
     "7.2.1-b", "Sec. 7.2.1, Fig. 23a", "with contact the solar array deploys properly without "
     "overpenetration", "min x_B, min x_P with contact (>= 0.99 m)",
-    _penetration("s72_basic", False)))
+    _penetration("s72_basic", False, REFINED_72)))
 
 
 def _both_elements(h: "Histories") -> Outcome:
@@ -712,6 +734,11 @@ class Histories:
             self._cache[name] = {k: np.atleast_1d(d[k]) for k in d.dtype.names}
         return self._cache[name]
 
+    def summary(self, name: str) -> dict:
+        if name not in self.done:
+            raise KeyError(f"run {name} has no completed output (not run, or it failed)")
+        return json.loads((self.base / "runs" / name / "summary.json").read_text())
+
     def xy(self, name: str, column: str) -> tuple[np.ndarray, np.ndarray]:
         d = self[name]
         return d["t"], d[column]
@@ -736,7 +763,12 @@ def draw(fig: Figure, h: Histories, base: Path) -> str:
                      {r for r, _ in fig.pictures if r not in h})
     path = base / f"{fig.name}.png"
     if fig.pictures:
-        pics = [(r, t, base / "runs" / r / f"picture_t{t:g}.png") for r, t in fig.pictures]
+        if QUICK:          # the short runs end before the paper's times: take what they wrote
+            runs = list(dict.fromkeys(r for r, _ in fig.pictures))
+            pics = [(r, float(p.stem[len("picture_t"):]), p) for r in runs
+                    for p in sorted((base / "runs" / r).glob("picture_t*.png"))]
+        else:
+            pics = [(r, t, base / "runs" / r / f"picture_t{t:g}.png") for r, t in fig.pictures]
         pics = [p for p in pics if p[2].is_file()]
         if not pics:
             return f"no pictures ({', '.join(missing) or 'none written'})"
@@ -799,9 +831,13 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
                 "paper's.", ""] if quick else []),
              "| claim | where | the paper says | quantity | rftc-fem | verdict |",
              "| --- | --- | --- | --- | --- | --- |"]
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
     for c, o in outcomes:
-        lines.append(f"| {c.id} | {c.where} | {c.words} | {c.quantity} | {o.measure} | "
-                     f"**{o.verdict}**{': ' + o.detail if o.detail else ''} |")
+        lines.append(f"| {c.id} | {c.where} | {cell(c.words)} | {cell(c.quantity)} | "
+                     f"{cell(o.measure)} | **{o.verdict}**"
+                     f"{': ' + cell(o.detail) if o.detail else ''} |")
     nots = [(c, o) for c, o in outcomes if o.verdict != "reproduced"]
     if nots:
         lines += ["", "## Why not", ""]

@@ -1,0 +1,109 @@
+# # Thermal buckling at the clamped root of the Sec. 6.2 cantilever (why Fig. 10's models part)
+#
+# The cantilever of Sec. 6.2 (4 m x 2 m x 0.01 m, Sec. 6.1 material) is clamped along x = 0:
+# all of r, r_x, r_y, r_xy held, so the root edge cannot expand sideways while the heated
+# plate does. With q+ = 1067 W/m^2 on the upper face and no emission, the mid-surface
+# temperature grows without bound, dT0/dt = q+/(rho c h) = 3.15 K/s, and the membrane near
+# the root is squeezed along y by about E alpha T0. A linear plate model does not feel that
+# membrane force in bending; the nonlinear one (Eq. 6) does, and buckles where it is
+# compressed once T0 passes a critical value.
+#
+# This script computes that critical temperature as a linear buckling (eigenvalue) problem of
+# the nonlinear plate: the flat pre-buckling state r_1 at T0 = 1 K (in-plane only, solved by
+# Newton), the tangent stiffness K(r_1, T0 = 1) = K_0 + K_sigma (the membrane prestress
+# scales with T0 in the flat state), and the smallest T with det(K_0 + T K_sigma) = 0:
+#
+#     K_0 phi = T_cr (K_0 - K(r_1, 1)) phi,     t_cr = T_cr rho c h / q+
+#
+# `scripts/paper.py` puts t_cr beside the time at which the nonlinear and linear deflections
+# of P part (claim 6.2-a).
+#
+# ```
+# python scripts/root_buckling.py             # 8 x 4 mesh (the cantilever script's default)
+# python scripts/root_buckling.py --nx 16 --ny 8
+# ```
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+
+from forms.plate import PlateMaterial
+from rftc_fem import compat, io
+from rftc_fem.assembly import MonolithicSystem
+from rftc_fem.newton import NewtonSolver
+from rftc_fem.plate import Plate, rectangle
+
+# Sec. 6.1 plate and material (the cantilever of Sec. 6.2 uses the same)
+L, B, H, RHO, E, NU, ALPHA, C = 4.0, 2.0, 0.01, 36.8, 1.93e9, 0.3, 2.3e-5, 921.0
+
+
+def critical_temperature(nx: int, ny: int) -> tuple[float, np.ndarray]:
+    """(T_cr in K, the buckling mode's w at the nodes) of the root-clamped plate."""
+    comm = MPI.COMM_SELF
+    plate = Plate(rectangle(comm, L, B, nx, ny),
+                  PlateMaterial(E=E, nu=NU, rho=RHO, thickness=H, alpha_x=ALPHA, alpha_y=ALPHA))
+    T0 = fem.Constant(plate.mesh, 0.0)
+    dr = ufl.TestFunction(plate.V)
+    F = ufl.derivative(plate.strain_energy_density(plate.r, T0, 0.0) * plate.dx, plate.r, dr)
+    root = plate.vertices_where(lambda x: np.isclose(x[0], 0.0))
+    clamp = plate.fix(root)
+    Kform = compat.form(ufl.derivative(F, plate.r, ufl.TrialFunction(plate.V)))
+
+    def stiffness() -> np.ndarray:
+        A = compat.assemble_matrix(Kform, [clamp])
+        return A.convert("dense").getDenseArray().copy()
+
+    K0 = stiffness()                                  # flat, T0 = 0
+    T0.value = 1.0
+    rep = NewtonSolver(MonolithicSystem([plate.r], [F], [clamp])).solve()
+    if not rep.converged:
+        raise RuntimeError(f"pre-buckling state at T0 = 1 K: Newton {rep.reason}")
+    K1 = stiffness()
+    fixed = np.zeros(len(K0), dtype=bool)
+    fixed[(3 * plate.dofs(root)[:, None] + np.arange(3)).ravel()] = True
+    free = ~fixed
+    A, Bm = K0[np.ix_(free, free)], (K0 - K1)[np.ix_(free, free)]
+    lam, vec = scipy.linalg.eig(A, Bm)
+    ok = np.isfinite(lam) & (np.abs(lam.imag) < 1e-8 * np.abs(lam)) & (lam.real > 0)
+    k = int(np.argmin(np.where(ok, lam.real, np.inf)))
+    return float(lam[k].real), vec[:, k].real
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description="Thermal buckling temperature at the clamped root "
+                                "of the Sec. 6.2 cantilever",
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--nx", type=int, default=8)
+    p.add_argument("--ny", type=int, default=4)
+    p.add_argument("--q-t", type=float, default=1067.0, help="q+ on the upper face (W/m^2)")
+    p.add_argument("--out", type=Path, default=Path("results") / "root_buckling")
+    p.add_argument("--quick", action="store_true", help="4 x 2 mesh")
+    p.add_argument("--no-progress", action="store_true", help="(accepted for the pipeline)")
+    a = p.parse_args(argv)
+    if a.quick:
+        a.nx, a.ny = 4, 2
+    if a.nx < 1 or a.ny < 1:
+        p.error("--nx and --ny must be positive")
+    if not a.q_t > 0:
+        p.error("--q-t must be positive (W/m^2)")
+    T_cr, _ = critical_temperature(a.nx, a.ny)
+    rate = a.q_t / (RHO * C * H)                      # dT0/dt with no emission (K/s)
+    summary = {"scene": "root_buckling", "status": "completed", "nx": a.nx, "ny": a.ny,
+               "T_cr_K": T_cr, "dT0_dt_K_per_s": rate, "t_cr_s": T_cr / rate,
+               "membrane_stress_per_K_Pa": E * ALPHA / (1 - NU)}
+    a.out.mkdir(parents=True, exist_ok=True)
+    io.write_summary(a.out / "summary.json", summary)
+    print(f"root buckling ({a.nx}x{a.ny}): T_cr = {T_cr:.4g} K, reached at t = {T_cr / rate:.4g} s "
+          f"(dT0/dt = {rate:.4g} K/s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
