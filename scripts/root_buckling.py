@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import scipy.linalg
@@ -44,36 +45,44 @@ from rftc_fem.plate import Plate, rectangle
 L, B, H, RHO, E, NU, ALPHA, C = 4.0, 2.0, 0.01, 36.8, 1.93e9, 0.3, 2.3e-5, 921.0
 
 
-def critical_temperature(nx: int, ny: int) -> tuple[float, np.ndarray]:
-    """(T_cr in K, the buckling mode's w at the nodes) of the root-clamped plate."""
+def critical_temperature(length: float, width: float, nx: int, ny: int,
+                         supports: list[tuple[Callable, tuple[str, ...]]]) -> tuple[float, np.ndarray]:
+    """(T_cr in K, the buckling mode) of a plate of the Sec. 6.1 material held by
+    ``supports`` = [(vertex marker, ANCF slots held)], under a uniform temperature rise T0."""
     comm = MPI.COMM_SELF
-    plate = Plate(rectangle(comm, L, B, nx, ny),
+    plate = Plate(rectangle(comm, length, width, nx, ny),
                   PlateMaterial(E=E, nu=NU, rho=RHO, thickness=H, alpha_x=ALPHA, alpha_y=ALPHA))
     T0 = fem.Constant(plate.mesh, 0.0)
     dr = ufl.TestFunction(plate.V)
     F = ufl.derivative(plate.strain_energy_density(plate.r, T0, 0.0) * plate.dx, plate.r, dr)
-    root = plate.vertices_where(lambda x: np.isclose(x[0], 0.0))
-    clamp = plate.fix(root)
+    held = [(plate.vertices_where(m), slots) for m, slots in supports]
+    bcs = [plate.fix(v, slots) for v, slots in held]
     Kform = compat.form(ufl.derivative(F, plate.r, ufl.TrialFunction(plate.V)))
 
     def stiffness() -> np.ndarray:
-        A = compat.assemble_matrix(Kform, [clamp])
+        A = compat.assemble_matrix(Kform, bcs)
         return A.convert("dense").getDenseArray().copy()
 
     K0 = stiffness()                                  # flat, T0 = 0
     T0.value = 1.0
-    rep = NewtonSolver(MonolithicSystem([plate.r], [F], [clamp])).solve()
+    rep = NewtonSolver(MonolithicSystem([plate.r], [F], bcs)).solve()
     if not rep.converged:
         raise RuntimeError(f"pre-buckling state at T0 = 1 K: Newton {rep.reason}")
     K1 = stiffness()
     fixed = np.zeros(len(K0), dtype=bool)
-    fixed[(3 * plate.dofs(root)[:, None] + np.arange(3)).ravel()] = True
+    for v, slots in held:
+        fixed[(3 * plate.dofs(v, slots)[:, None] + np.arange(3)).ravel()] = True
     free = ~fixed
     A, Bm = K0[np.ix_(free, free)], (K0 - K1)[np.ix_(free, free)]
     lam, vec = scipy.linalg.eig(A, Bm)
     ok = np.isfinite(lam) & (np.abs(lam.imag) < 1e-8 * np.abs(lam)) & (lam.real > 0)
     k = int(np.argmin(np.where(ok, lam.real, np.inf)))
     return float(lam[k].real), vec[:, k].real
+
+
+def root_clamp() -> list[tuple[Callable, tuple[str, ...]]]:
+    """The Sec. 6.2 cantilever's support: r, r_x, r_y, r_xy held along x = 0."""
+    return [(lambda x: np.isclose(x[0], 0.0), ("r", "r_x", "r_y", "r_xy"))]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -93,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--nx and --ny must be positive")
     if not a.q_t > 0:
         p.error("--q-t must be positive (W/m^2)")
-    T_cr, _ = critical_temperature(a.nx, a.ny)
+    T_cr, _ = critical_temperature(L, B, a.nx, a.ny, root_clamp())
     rate = a.q_t / (RHO * C * H)                      # dT0/dt with no emission (K/s)
     summary = {"scene": "root_buckling", "status": "completed", "nx": a.nx, "ny": a.ny,
                "T_cr_K": T_cr, "dT0_dt_K_per_s": rate, "t_cr_s": T_cr / rate,
