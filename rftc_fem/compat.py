@@ -4,6 +4,9 @@ The rest of rftc-fem imports these names and never looks at a version number.
 """
 from __future__ import annotations
 
+import functools
+import logging
+
 import numpy as np
 import basix
 import dolfinx
@@ -17,6 +20,39 @@ if _LEGACY:
     import basix.ufl_wrapper as _bu
 else:
     import basix.ufl as _bu
+
+
+class _BelowWarning(logging.Filter):
+    """Lets warnings and errors through, nothing less."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno >= logging.WARNING
+
+
+_QUIET = _BelowWarning()
+
+
+def _compiler_output_at_debug(jit_call):
+    """Run a call that may JIT-compile with the compiler's chatter shown only at DEBUG.
+
+    FFCx builds each module with cffi, whose distutils sets the *root* logger to INFO for
+    the build and logs every gcc command line there (and FFCx logs its own INFO lines):
+    below DEBUG these records are dropped; warnings and errors still pass.
+    """
+    @functools.wraps(jit_call)
+    def call(*args, **kwargs):
+        if logging.getLogger().getEffectiveLevel() <= logging.DEBUG:
+            return jit_call(*args, **kwargs)
+        loggers = (logging.getLogger(), logging.getLogger("ffcx"))
+        for lg in loggers:
+            lg.addFilter(_QUIET)
+        try:
+            return jit_call(*args, **kwargs)
+        finally:
+            for lg in loggers:
+                lg.removeFilter(_QUIET)
+    return call
+
 
 # Basix derivative indices (0,0) (1,0) (0,1) (1,1) picked at each vertex: value, d/dxi,
 # d/deta, d2/dxi deta -- the Bogner-Fox-Schmit DOFs (DESIGN.md section 2).
@@ -62,6 +98,7 @@ def lagrange_element(mesh: dolfinx.mesh.Mesh, degree: int, shape: tuple[int, ...
     return _bu.element("Lagrange", mesh.basix_cell(), degree, shape=shape)
 
 
+@_compiler_output_at_debug
 def function_space(mesh: dolfinx.mesh.Mesh, element) -> fem.FunctionSpace:
     """A DOLFINx function space from a UFL/Basix element."""
     if _LEGACY:
@@ -69,6 +106,7 @@ def function_space(mesh: dolfinx.mesh.Mesh, element) -> fem.FunctionSpace:
     return fem.functionspace(mesh, element)
 
 
+@_compiler_output_at_debug
 def dg0_space(mesh: dolfinx.mesh.Mesh) -> fem.FunctionSpace:
     """Cellwise constants (DG0) on the mesh."""
     if _LEGACY:
@@ -125,6 +163,7 @@ def cells_of_points(mesh: dolfinx.mesh.Mesh, points: np.ndarray) -> np.ndarray:
     return cells
 
 
+@_compiler_output_at_debug
 def expression(expr, points: np.ndarray) -> fem.Expression:
     """Compiled UFL expression evaluated at reference ``points``."""
     return fem.Expression(expr, points)
@@ -137,11 +176,7 @@ def eval_expression(e: fem.Expression, mesh: dolfinx.mesh.Mesh, cells: np.ndarra
     return e.eval(mesh, cells)
 
 
-def xdmf_write_function(xdmf, u: fem.Function, t: float) -> None:
-    """Write a (P1-compatible or DG0) Function at time t."""
-    xdmf.write_function(u, t)
-
-
+@_compiler_output_at_debug
 def form(f, options: dict | None = None, jit: dict | None = None):
     """Compile a UFL form (or nested list of forms); None entries stay None.
 

@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from dolfinx import common
-from dolfinx import io as dio
 from mpi4py import MPI
 
 from . import io, profiling
@@ -60,17 +59,16 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     comm.barrier()
     csv = io.ProbeCSV(out / "probes.csv", output.probe_names)
     start = time.perf_counter()
-    xdmf = dio.XDMFFile(comm, str(out / "fields.xdmf"), "w") if output.plates else None
-    writers = [io.PlateFields(xdmf, p, output.scalars.get(p.name)) for p in output.plates]
+    fields = io.FieldsXDMF(out / "fields.xdmf", output.plates, output.scalars, comm) \
+        if output.plates else None
     counter = {"n": 0}
     pending = sorted(output.picture_times) if output.picture is not None else []
 
     def record(t: float) -> None:
         with common.Timer("~rftc: output"):
             csv.write(t, output.sample())
-            if writers and counter["n"] % write_every == 0:
-                for w in writers:
-                    w.write(t)
+            if fields is not None and counter["n"] % write_every == 0:
+                fields.write(t)
             counter["n"] += 1
             while pending and t >= pending[0] - 1e-9 * max(1.0, abs(t)):
                 output.picture(t, out / f"picture_t{pending.pop(0):g}.png")
@@ -103,8 +101,6 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
             bar.close()
         stats = sim.stats
         csv.close()
-        if xdmf is not None:
-            xdmf.close()
         summary = {"scene": scene, "status": stats.status, "dofs": int(dofs),
                    "steps": stats.steps, "rejected_steps": stats.rejected_steps,
                    "newton_iterations": stats.newton_iterations,

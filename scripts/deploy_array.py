@@ -28,8 +28,9 @@
 # position), vx, T1; drive.d, drive.error (x_D - x_A - d), hinge.residual, wire.residual;
 # with contact, sts.* / strs.* (total normal force, deepest penetration, active and slipping
 # points).
-# fields.xdmf: displacement, von Mises top/bottom, T0, T1, c_s, contact_pressure (DG0) per
-# panel; pictures of the configuration at t = 30, 60, 90, 120, 200 s (Fig. 21).
+# fields.xdmf: the four panels on one mesh (cell array plate = k on panel k), displacement
+# from the stowed configuration, von Mises top/bottom, T0, T1, c_s, contact_pressure (DG0,
+# slave panels); pictures of the configuration at t = 30, 60, 90, 120, 200 s (Fig. 21).
 from __future__ import annotations
 
 import argparse
@@ -85,6 +86,8 @@ def main(args: argparse.Namespace) -> dict:
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):
         scalars[p.name].update(th.quantities())
+        if th.enabled:
+            scalars[p.name]["c_s"] = th.shadow
     if scene.contact is not None:
         for p in scene.panels:
             if any(pair.slave == p.name for pair in scene.contact.pairs):

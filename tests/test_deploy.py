@@ -1,6 +1,7 @@
 """Deployment scene (Sec. 7.2): drive of Eq. (55), geometry, and the script's contract."""
 import json
 
+import meshio
 import numpy as np
 import pytest
 
@@ -44,7 +45,7 @@ def _check(out, ranks):
     assert s["max_hinge_residual"] < 1e-8
     assert s["max_drive_error"] < 1e-8
     assert s["max_wire_residual"] < 1e-8
-    assert (out / "fields.xdmf").exists() and (out / "fields.h5").exists()
+    assert (out / "fields.xdmf").exists() and (out / "fields" / "mesh.h5").exists()
     assert (out / "fig22_temperature_gradients.png").stat().st_size > 1000
     d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
     for col in ("P.x", "P.z", "P.u", "P.v", "P.w", "P.T1", "B.T1", "Q.z", "D.x", "drive.d"):
@@ -77,8 +78,12 @@ def test_deploy_quick_with_contact(tmp_path):
         assert col in d.dtype.names, col
         assert np.all(np.isfinite(d[col])), col
     assert np.all(d["sts.active"] == 0)  # the stowed faces' gaps stay positive (hinge bands out)
-    xdmf = (tmp_path / "fields.xdmf").read_text()
-    for k in range(2, 5):  # slaves: panels 2-4 on their neighbours, 1-2 on the satellite
-        assert f"panel{k}_contact_pressure" in xdmf
+    with meshio.xdmf.TimeSeriesReader(tmp_path / "fields.xdmf") as reader:
+        reader.read_points_cells()
+        _, nodal, cells = reader.read_data(reader.num_steps - 1)
+    assert {"displacement", "T0", "T1", "c_s"} <= set(nodal)
+    panel, pressure = cells["plate"][0], cells["contact_pressure"][0]
+    for k in range(1, 5):  # slaves: panels 2-4 on their neighbours, 1-2 on the satellite
+        assert np.all(np.isfinite(pressure[panel == k])), k
     assert (tmp_path / "contact.png").stat().st_size > 1000
     assert (tmp_path / "picture_t0.5.png").stat().st_size > 5000  # Fig. 21-like view

@@ -60,7 +60,7 @@ def test_heavy_cantilever_quick_writes_the_output_contract(tmp_path, ranks):
         assert key in s, key
     assert s["status"] == "completed"
     assert s["mpi_ranks"] == ranks
-    assert (tmp_path / "fields.xdmf").exists() and (tmp_path / "fields.h5").exists()
+    assert (tmp_path / "fields.xdmf").exists() and (tmp_path / "fields" / "mesh.h5").exists()
     assert (tmp_path / "heavy_cantilever.png").stat().st_size > 1000
     header = (tmp_path / "probes.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "t" and "P.w" in header

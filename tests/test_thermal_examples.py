@@ -271,7 +271,7 @@ def test_clamped_plate_nonlinear_softens_linear_does_not(clamped_runs):
     estimate = 2 * 4.0 / np.pi * np.sqrt(2.3e-5 * (T0 - s["checks"]["T_cr_strip_nu0"]))
     assert w_nl > 20.0 * w_lin, (w_nl, w_lin)
     assert 0.5 < w_nl / estimate < 1.5, (w_nl, estimate)  # a plate with nu = 0.3, not a strip
-    for name in ("temperature.png", "deflection.png", "fields.xdmf", "fields.h5"):
+    for name in ("temperature.png", "deflection.png", "fields.xdmf", "fields/mesh.h5"):
         assert (clamped_runs["nonlinear"] / name).exists(), name
 
 

@@ -12,9 +12,10 @@ fi
 # Debian packages: DOLFINx (with PETSc/MUMPS, petsc4py, mpi4py, UFL, FFCx, Basix), a C
 # compiler for FFCx's JIT, and OpenBLAS (MUMPS' factorisations are 3-4x faster than with the
 # reference BLAS, docs/benchmarks.md; the serial build keeps BLAS threads off the MPI cores),
-# and Mesa's EGL + software OpenGL for pyvista's off-screen pictures (VTK finds no display)
+# Mesa's EGL + software OpenGL for pyvista's off-screen pictures (VTK finds no display),
+# and h5py built against Debian's HDF5 (the PyPI wheel's own libhdf5 clashes with DOLFINx's)
 pkgs="python3-dolfinx python3-venv python3-pip python3-dev gcc libc6-dev make libopenblas0-serial
-      libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
+      libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri python3-h5py"
 missing=$(for p in $pkgs; do dpkg-query -W -f='${Status}\n' "$p" 2>/dev/null | grep -q "ok installed" || echo "$p"; done)
 if [ -n "$missing" ]; then
     SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
