@@ -279,6 +279,12 @@ def test_killed_run_keeps_every_written_time_and_prints_no_compiler_lines(tmp_pa
     for _, nodal, _ in steps:
         assert nodal["displacement"].shape == points.shape
         assert all(np.all(np.isfinite(v)) for v in nodal.values())
+    pv = pytest.importorskip("pyvista")  # and VTK's (ParaView's) reader sees the same times
+    reader = pv.XdmfReader(str(xdmf))
+    assert reader.time_values == times
+    reader.set_active_time_value(times[-1])
+    np.testing.assert_array_equal(np.asarray(reader.read().point_data["displacement"]),
+                                  steps[-1][1]["displacement"])
 
 
 def test_compiler_lines_are_logged_at_debug_only(tmp_path, caplog):
