@@ -446,6 +446,32 @@ CLAIMS.append(Claim(
     "frequency thermal vibrations on the RFC motion, the RFC one a periodic motion without "
     "vibration", "share of the w_P variance above 0.1 Hz (RFTC largest)", _phase))
 
+def _stress_wave(h: "Histories") -> Outcome:
+    pts, _, times, vm = h.fields("s713_rftc", "von_mises_top")
+    x = pts[:, 0] - pts[:, 0].min()                   # distance from the root (reference)
+    length = float(x.max())
+    keep = times > times[0]
+    at_root = np.mean(x[np.argmax(vm[keep], axis=1)] <= 0.25 * length)
+    bins = np.linspace(0.0, length, 5)
+    arrival = []
+    for a, b in zip(bins[:-1], bins[1:]):
+        m = (x >= a) & (x <= b)
+        v = vm[:, m].max(axis=1)
+        arrival.append(float(times[np.argmax(v >= 0.5 * v.max())]))
+    outward = all(b >= a for a, b in zip(arrival, arrival[1:]))
+    return Outcome(f"largest stress within the root quarter at {at_root:.0%} of the output "
+                   f"times; half-peak arrival from root to tip at t = "
+                   f"{', '.join(f'{a:.3g}' for a in arrival)} s", verdict(at_root > 0.5 and outward))
+
+
+CLAIMS.append(Claim(
+    "7.1.3-f", "Sec. 7.1.3, Fig. 17", "the stress concentration mainly occurs at the roots of "
+    "the solar array, and the stress wave gradually spreads toward the free edge",
+    "von Mises (top face) of fields.xdmf: share of output times whose maximum lies in the "
+    "quarter next to the root (> 50 %), and the time each quarter first reaches half its "
+    "peak, non-decreasing from root to tip", _stress_wave))
+
+
 # ## Sec. 7.2: deployment of the array (Figs. 20-28)
 RUNS["s72_basic"] = Run("deploy_array", (), ("--pictures", "0.5", "1"), cost=40)
 RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), ("--pictures", "1"), cost=25)
@@ -547,6 +573,34 @@ CLAIMS.append(Claim(
     "7.2.1-b", "Sec. 7.2.1, Fig. 23a", "with contact the solar array deploys properly without "
     "overpenetration", "min x_B, min x_P with contact (>= 0.99 m)",
     _penetration("s72_basic", False, REFINED_72)))
+
+
+def _panel_stresses(h: "Histories") -> Outcome:
+    _, node_plate, times, vm = h.fields("s72_basic", "von_mises_top")
+    _, _, _, vb = h.fields("s72_basic", "von_mises_bottom")
+    vm = np.maximum(np.nan_to_num(vm), np.nan_to_num(vb))
+    rows, ok = [], True
+    for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
+        k = int(np.argmin(np.abs(times - t_paper)))
+        per = [float(vm[k, node_plate == p].max()) for p in range(4)]
+        inner, outer = max(per[0], per[1]), max(per[2], per[3])
+        if t_paper <= 60.0:
+            ok &= inner > outer
+        elif t_paper <= 120.0:
+            ok &= outer > inner
+        else:
+            ok &= max(per) / max(min(per), 1e-300) < 1.5
+        rows.append(f"t = {times[k]:.3g} s: " + "/".join(f"{v:.3g}" for v in per))
+    return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows), verdict(ok))
+
+
+CLAIMS.append(Claim(
+    "7.2-d", "Sec. 7.2, Fig. 21", "due to contact, the stresses of panels 1 and 2 are greater "
+    "than those of panels 3 and 4 at t = 30 s and 60 s; panels 3 and 4 experience greater "
+    "thermal stress at 90 s and 120 s; after deployment the stress distribution of the four "
+    "panels is relatively balanced", "largest von Mises stress (either face) of each panel "
+    "in fields.xdmf at the output time nearest to 30, 60, 90, 120, 200 s: (1, 2) > (3, 4), then "
+    "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses))
 
 
 def _both_elements(h: "Histories") -> Outcome:
@@ -738,6 +792,28 @@ class Histories:
         if name not in self.done:
             raise KeyError(f"run {name} has no completed output (not run, or it failed)")
         return json.loads((self.base / "runs" / name / "summary.json").read_text())
+
+    def fields(self, name: str, array: str) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray]:
+        """(reference points, cell plate ids, times, node values (times, nodes)) of one
+        array of the run's fields.xdmf."""
+        import meshio
+        if name not in self.done:
+            raise KeyError(f"run {name} has no completed output (not run, or it failed)")
+        with meshio.xdmf.TimeSeriesReader(str(self.base / "runs" / name / "fields.xdmf")) as r:
+            points, cells = r.read_points_cells()
+            times, values, plate = [], [], None
+            for k in range(r.num_steps):
+                t, pd, cd = r.read_data(k)
+                times.append(t)
+                values.append(np.asarray(pd[array]).ravel())
+                if plate is None and "plate" in cd:
+                    plate = np.asarray(cd["plate"][0]).ravel()
+        quads = cells[0].data
+        node_plate = np.full(len(points), -1)
+        if plate is not None:
+            node_plate[quads.ravel()] = np.repeat(plate, quads.shape[1])
+        return points, node_plate, np.array(times), np.array(values)
 
     def xy(self, name: str, column: str) -> tuple[np.ndarray, np.ndarray]:
         d = self[name]
