@@ -1,30 +1,56 @@
 """Shadowing: the coefficient c_s of the solar flux (Eq. 36) from the deformed geometry.
 
-c_s = 0 at a Q1 node of ``ThermalPlate.shadow`` whose ray toward the sun, p + t (-s),
-t > 0, hits another panel or a rigid box; 1 otherwise. Occluders:
+c_s at a Q1 node of ``ThermalPlate.shadow`` is the lit fraction of the node's footprint:
 
-- panels: each cell's deformed surface through its four corner positions r (the BFS value
-  DOFs, i.e. the Q1 interpolant of the deformed mid-surface), split into two triangles;
-  a panel does not shadow itself (self-shadowing of a curled panel is neglected);
-- boxes: axis-aligned in a rigid body's frame, [lo, hi] (m), posed by r_c, A(theta).
+    c_s = 1 - A_shadow / A,
+
+A the area of the footprint projected on the plane normal to the rays s (the area weighted
+by the cosine of incidence, i.e. by the absorbed flux xi S0 dA of Eqs. 36-37), A_shadow its
+part whose ray toward the sun, y - t s (t > 0), meets an occluder. Geometry:
+
+- a panel's deformed surface is the Q1 interpolant of its mid-surface (the BFS value DOFs r
+  at the cell corners), each cell drawn as the 4 triangles of the fan around its centre
+  c = (r_0 + r_1 + r_2 + r_3)/4;
+- node i of a cell owns the quarter [r_i, (r_i + r_a)/2, c, (r_i + r_b)/2] of the cell (a, b
+  its neighbours; two triangles of the fan's halves); its footprint is the union of its
+  quarters in the cells around it (the lumped area of the Q1 basis function);
+- occluders: every other panel (a panel does not shadow itself: self-shadowing of a curled
+  panel is neglected) and rigid boxes, axis-aligned in a body frame, [lo, hi] (m), posed by
+  r_c, A(theta), through their faces toward the sun (which tile the box's projection once).
+
+Areas are exact for these triangles: a receiver triangle is clipped (convex polygon clipping)
+by the three edges of an occluder triangle and by the line where the occluder's height along
+-s equals the receiver's. The shadow of one occluder on a receiver triangle is the sum over
+its triangles (capped at the triangle's area where a folded panel overlaps itself); of
+several occluders the largest counts (exact when their shadows nest, as in a stowed stack;
+otherwise A_shadow is a lower bound). So c_s is a continuous function of the positions:
+moving an occluder edge by d changes c_s by at most about 2 d / h (h the cell size), never by
+a whole node, and a node lying exactly under an occluder's edge is not a knife edge. On a
+flat plate of parallelogram cells, the integral of the Q1 field, int (1 - c_s) dA, equals the
+shadowed area exactly (the footprint area is the integral of the node's basis function).
 
 ``ShadowCaster.update()`` evaluates the configuration currently in the plates' r: call it
 after each accepted step, so a step uses the shadow of the previous one (one-step lag; the
-heat load at t_n and t_{n+1} of the theta-method share that c_s). The occluder triangles of
-every rank are gathered to all ranks (small: 2 per cell), so every rank decides its own nodes
-(owned and ghost) without further communication. Ray-triangle tests are Moller-Trumbore,
-vectorized, after a bounding-box test in the plane normal to the rays.
+heat load at t_n and t_{n+1} of the theta-method share that c_s). Every rank computes the
+footprint areas of its owned cells against all occluder triangles (gathered to all ranks and
+sorted by their cells' material coordinates, so their set and order do not depend on the
+partition); the per-node sums are completed over the ranks (ghost reverse scatter) and the
+owners' values copied to the ghosts.
 """
 from __future__ import annotations
 
 from typing import Sequence
 
 import numpy as np
-from dolfinx import common
+from dolfinx import common, fem
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from . import compat
 from .elements import vertex_dofs
+
+_FAN = np.array([[0, 1], [1, 3], [3, 2], [2, 0]])           # cell boundary edges, cyclic
+_QUARTER = np.array([[0, 1, 2], [1, 3, 0], [2, 0, 3], [3, 2, 1]])  # node i, neighbours a, b
 
 
 def _basis(s: np.ndarray):
@@ -35,50 +61,97 @@ def _basis(s: np.ndarray):
     return s, e1, np.cross(s, e1)
 
 
-def ray_hits_triangles(origins: np.ndarray, direction: np.ndarray, tri: np.ndarray,
-                       t_min: float) -> np.ndarray:
-    """For each origin (n, 3): does p + t d, t > t_min, hit any triangle (m, 3, 3)?"""
-    hit = np.zeros(len(origins), dtype=bool)
-    if len(origins) == 0 or len(tri) == 0:
-        return hit
-    v0 = tri[:, 0]
-    e1 = tri[:, 1] - v0
-    e2 = tri[:, 2] - v0
-    pvec = np.cross(direction, e2)                      # (m, 3)
-    det = np.einsum("mi,mi->m", e1, pvec)
-    ok = np.abs(det) > 1e-14 * np.einsum("mi,mi->m", e1, e1)
-    e1, e2, v0, pvec, det = e1[ok], e2[ok], v0[ok], pvec[ok], det[ok]
-    inv = 1.0 / det
-    chunk = max(1, 200000 // max(len(v0), 1))
-    for s in range(0, len(origins), chunk):
-        o = origins[s:s + chunk]
-        tvec = o[:, None, :] - v0[None]                 # (n, m, 3)
-        u = np.einsum("nmi,mi->nm", tvec, pvec) * inv
-        qvec = np.cross(tvec, e1[None])
-        v = np.einsum("i,nmi->nm", direction, qvec) * inv
-        t = np.einsum("nmi,mi->nm", qvec, e2) * inv
-        h = (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > t_min)
-        hit[s:s + chunk] = h.any(axis=1)
-    return hit
+def polygon_area(poly: np.ndarray) -> np.ndarray:
+    """Signed (counter-clockwise positive) areas of polygons (n, k, >=2) by the shoelace sum."""
+    x, y = poly[..., 0], poly[..., 1]
+    return 0.5 * np.sum(x * np.roll(y, -1, axis=-1) - np.roll(x, -1, axis=-1) * y, axis=-1)
 
 
-def ray_hits_box(origins: np.ndarray, direction: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                 t_min: float) -> np.ndarray:
-    """Slab test of rays p + t d (t > t_min) against the box [lo, hi] (same frame)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / direction
-        t1 = (lo[None] - origins) * inv
-        t2 = (hi[None] - origins) * inv
-    par = direction == 0.0
-    inside = (origins >= lo[None]) & (origins <= hi[None])
-    tl = np.where(par[None], np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
-    th = np.where(par[None], np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
-    enter, leave = tl.max(axis=1), th.min(axis=1)
-    return (leave >= enter) & (leave > t_min)
+def clip(poly: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    """Convex polygons (n, k, d) cut to the half-spaces plane[:, :d] . x + plane[:, d] >= 0.
+
+    Sutherland-Hodgman on padded arrays: short polygons repeat their last vertex (zero-length
+    edges change neither areas nor later cuts); an empty result is all zeros. The new
+    vertices move continuously with the data, so the areas of clipped polygons do too.
+    """
+    n, k, d = poly.shape
+    f = np.einsum("nkd,nd->nk", poly, plane[:, :d]) + plane[:, d:]
+    q, fq = np.roll(poly, -1, axis=1), np.roll(f, -1, axis=1)
+    inside = f >= 0.0
+    crossing = inside != (fq >= 0.0)
+    w = np.where(crossing, f / np.where(crossing, f - fq, 1.0), 0.0)
+    cut = poly + w[..., None] * (q - poly)
+    # per edge: its start if inside (else the entry point), then the exit point
+    out = np.stack([np.where(inside[..., None], poly, cut), cut], axis=2).reshape(n, 2 * k, d)
+    valid = np.stack([inside | crossing, inside & crossing], axis=2).reshape(n, 2 * k)
+    count = valid.sum(axis=1)
+    kmax = max(int(count.max(initial=0)), 1)
+    r, c = np.nonzero(valid)
+    res = np.zeros((n, kmax, d))
+    res[r, np.cumsum(valid, axis=1)[r, c] - 1] = out[r, c]
+    last = np.minimum(np.arange(kmax)[None], np.maximum(count - 1, 0)[:, None])
+    return res[np.arange(n)[:, None], last]
+
+
+def shadowed_areas(rec: np.ndarray, occ: np.ndarray) -> np.ndarray:
+    """Projected areas of the parts of receiver triangles rec[i] (n, 3, 3) below occluder
+    triangles occ[i] (n, 3, 3), paired row by row. Coordinates (u, v, h): the projection on
+    the plane normal to the rays and the height toward the sun."""
+    o = rec.mean(axis=1, keepdims=True)          # local origin, for round-off
+    a, b = rec - o, occ - o
+    bu = b[..., :2]
+    e = np.roll(bu, -1, axis=1) - bu             # occluder edges b_i -> b_{i+1}
+    area2 = e[:, 0, 0] * e[:, 1, 1] - e[:, 0, 1] * e[:, 1, 0]
+    sg = np.where(area2 >= 0.0, 1.0, -1.0)
+    # line cross(e_i, y - b_i) through edge i: (-e_v, e_u) . y + (e_v b_u - e_u b_v)
+    lines = np.stack([-e[..., 1], e[..., 0], np.zeros(e.shape[:2]),
+                      e[..., 1] * bu[..., 0] - e[..., 0] * bu[..., 1]], axis=2)   # (n, 3, 4)
+    # above the receiver: 2 area_B (h_B(y) - h_A) >= 0 with h_B(y) = sum_i h_i cross_i(y) /
+    # 2 area_B, cross_i(y) = cross(e_{i+1}, y - b_{i+1}) the line of the edge opposite b_i
+    above = np.einsum("ni,nik->nk", b[..., 2], np.roll(lines, -1, axis=1))
+    above[:, 2] = -area2
+    planes = np.concatenate([lines, above[:, None]], axis=1) * sg[:, None, None]   # (n, 4, 4)
+    f = np.einsum("nvd,npd->npv", a, planes[..., :3]) + planes[..., 3:]            # (n, 4, 3)
+    full = np.all(f >= 0.0, axis=(1, 2))
+    # no area in common when the receiver lies on the far side of an occluder's line or
+    # the occluder on the far side of a receiver edge (separating lines of two triangles)
+    ea = np.roll(a[..., :2], -1, axis=1) - a[..., :2]
+    ga = (ea[:, None, :, 0] * (bu[:, :, None, 1] - a[:, None, :, 1])
+          - ea[:, None, :, 1] * (bu[:, :, None, 0] - a[:, None, :, 0]))          # (n, 3 b, 3 e)
+    ga *= np.where(polygon_area(a) >= 0.0, 1.0, -1.0)[:, None, None]
+    apart = np.any(np.all(f <= 0.0, axis=2), axis=1) | np.any(np.all(ga <= 0.0, axis=1), axis=1)
+    some = ~full & ~apart
+    out = np.where(full & ~apart, np.abs(polygon_area(a)), 0.0)
+    poly = a[some]
+    for p in range(4):
+        poly = clip(poly, planes[some, p])
+    out[some] = np.abs(polygon_area(poly))
+    return out
+
+
+def box_triangles(center: np.ndarray, rotation: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                  to_sun: np.ndarray) -> np.ndarray:
+    """Triangles (m, 3, 3) of the faces of the box [lo, hi] (body frame, posed x = r_c + A x_b)
+    whose outward normal points toward the sun: they cover its projection once."""
+    tris = []
+    for axis in range(3):
+        others = [k for k in range(3) if k != axis]
+        for side, sign in ((0, -1.0), (1, 1.0)):
+            if sign * (rotation[:, axis] @ to_sun) <= 0.0:
+                continue
+            quad = []
+            for bits in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                x = np.array(lo, float)
+                x[axis] = (lo, hi)[side][axis]
+                for k, bit in zip(others, bits):
+                    x[k] = (lo, hi)[bit][k]
+                quad.append(center + rotation @ x)
+            tris += [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+    return np.array(tris, dtype=float).reshape(-1, 3, 3)
 
 
 class _Receiver:
-    """Q1 nodes of one ThermalPlate's c_s and the BFS value blocks at them."""
+    """Q1 nodes of one ThermalPlate's c_s, its owned cells' corners and their footprints."""
 
     def __init__(self, thermal) -> None:
         plate = thermal.plate
@@ -98,16 +171,46 @@ class _Receiver:
         vb = vertex_dofs(plate.V, np.arange(msh.topology.index_map(0).size_local +
                                             msh.topology.index_map(0).num_ghosts,
                                             dtype=np.int32))[:, perm[0]]
-        self.cell_blocks = vb[c2v[:nc, :4]]                    # (cells, 4) reference order
+        self.cell_blocks = vb[c2v[:nc, :4]]          # (cells, 4): (0,0), (1,0), (0,1), (1,1)
+        self.cell_nodes = q1[:nc, :4]                # Q1 dofs at the same corners
+        X = S.tabulate_dof_coordinates()[self.cell_nodes]
+        # partition-independent cell key: its corners' material coordinates, order-free
+        self.cell_keys = np.sort(X[..., :2], axis=1).sum(axis=1)
+        self.sums = [fem.Function(S), fem.Function(S)]   # shadowed, total footprint area
 
     def nodes(self) -> np.ndarray:
         return self.plate.r.x.array.reshape(-1, 3)[self.blocks]
 
-    def triangles(self) -> np.ndarray:
-        """Owned cells' deformed surface as triangles (2 per cell), (m, 3, 3)."""
-        r = self.plate.r.x.array.reshape(-1, 3)
-        p = r[self.cell_blocks]                                # (cells, 4, 3): 0,1,2,3 = (0,0),(1,0),(0,1),(1,1)
-        return np.concatenate([p[:, [0, 1, 3]], p[:, [0, 3, 2]]])
+    def corners(self) -> np.ndarray:
+        """(cells, 4, 3) deformed corner positions of the owned cells, and their centres."""
+        p = self.plate.r.x.array.reshape(-1, 3)[self.cell_blocks]
+        return p, p.mean(axis=1)
+
+    def occluder_triangles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Owned cells' fan triangles (cells, 4, 3, 3) and the cells' keys."""
+        p, c = self.corners()
+        tri = np.stack([p[:, _FAN[:, 0]], p[:, _FAN[:, 1]],
+                        np.repeat(c[:, None], 4, axis=1)], axis=2)
+        return tri, self.cell_keys
+
+    def footprint_triangles(self) -> np.ndarray:
+        """(cells, 4 nodes, 2, 3, 3): the two triangles of each corner node's quarter."""
+        p, c = self.corners()
+        i, a, b = (p[:, _QUARTER[:, k]] for k in range(3))
+        ma, mb = 0.5 * (i + a), 0.5 * (i + b)
+        cc = np.repeat(c[:, None], 4, axis=1)
+        return np.stack([np.stack([i, ma, cc], axis=2), np.stack([i, cc, mb], axis=2)], axis=2)
+
+    def set(self, shadowed: np.ndarray, area: np.ndarray, tiny: float) -> None:
+        """c_s = 1 - shadowed / area from the owned cells' quarters (cells, 4) (collective)."""
+        for f, v in zip(self.sums, (shadowed, area)):
+            f.x.array[:] = 0.0
+            np.add.at(f.x.array, self.cell_nodes.ravel(), v.ravel())
+            vec = compat.petsc_vec(f)
+            vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            vec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        s, a = (f.x.array for f in self.sums)
+        self.thermal.shadow.x.array[:] = np.clip(1.0 - s / np.maximum(a, tiny), 0.0, 1.0)
 
 
 class ShadowCaster:
@@ -117,8 +220,8 @@ class ShadowCaster:
     ``sun``: ray direction s (default: the first plate's ``Sun.direction``).
     """
 
-    def __init__(self, thermals: Sequence, boxes: Sequence = (), sun: np.ndarray | None = None,
-                 tolerance: float = 1e-9) -> None:
+    def __init__(self, thermals: Sequence, boxes: Sequence = (), sun: np.ndarray | None = None
+                 ) -> None:
         th = [t for t in thermals if t.enabled]
         if not th:
             raise ValueError("ShadowCaster needs at least one ThermalPlate with temperatures")
@@ -127,36 +230,66 @@ class ShadowCaster:
         if not np.linalg.norm(s) > 0:
             raise ValueError(f"sun direction must be nonzero, got {sun!r}")
         self.s, self.e1, self.e2 = _basis(s)
+        self.frame = np.stack([self.e1, self.e2, -self.s])   # x -> (u, v, height to the sun)
         self.boxes = [(b, np.asarray(lo, float), np.asarray(hi, float)) for b, lo, hi in boxes]
         self.comm = th[0].plate.mesh.comm
         size = max(float(np.ptp(r.nodes(), axis=0).max()) if len(r.nodes()) else 0.0
                    for r in self.receivers)
-        self.t_min = tolerance * max(self.comm.allreduce(size, op=MPI.MAX), 1.0)
+        size = max(self.comm.allreduce(size, op=MPI.MAX), 1.0)
+        self.tiny = 1e-12 * size ** 2    # footprints of smaller projected area count as lit
+
+    def _panel_occluders(self) -> list[np.ndarray]:
+        """Every panel's fan triangles in (u, v, h), the same set and order on every rank."""
+        out = []
+        for rec in self.receivers:
+            tri, key = rec.occluder_triangles()
+            parts = self.comm.allgather((tri, key))
+            tri = np.concatenate([t for t, _ in parts])
+            key = np.concatenate([k for _, k in parts])
+            order = np.lexsort((key[:, 1], key[:, 0]))
+            out.append(tri[order].reshape(-1, 3, 3) @ self.frame.T)
+        return out
 
     def update(self) -> None:
         """Recompute c_s on every plate (collective)."""
         with common.Timer("~rftc: shadow"):
-            tris = [np.concatenate(self.comm.allgather(r.triangles())) for r in self.receivers]
-            P = np.stack([self.e1, self.e2])
-            boxes2d = [(t @ P.T).reshape(-1, 2) for t in tris]
-            bb = [(b.min(axis=0), b.max(axis=0)) if len(b) else None for b in boxes2d]
-            to_sun = -self.s
-            for k, rec in enumerate(self.receivers):
-                p = rec.nodes()
-                uv = p @ P.T
-                lit = np.ones(len(p))
-                for j, tri in enumerate(tris):
-                    if j == k or bb[j] is None:
-                        continue
-                    lo, hi = bb[j]
-                    cand = np.all((uv >= lo - self.t_min) & (uv <= hi + self.t_min), axis=1)
-                    cand &= lit > 0
-                    if cand.any():
-                        lit[np.flatnonzero(cand)[ray_hits_triangles(p[cand], to_sun, tri,
-                                                                    self.t_min)]] = 0.0
-                for body, lo, hi in self.boxes:
-                    A = body.rotation()
-                    pb = (p - body.q[:3]) @ A
-                    lit[ray_hits_box(pb, A.T @ to_sun, lo, hi, self.t_min)] = 0.0
-                rec.thermal.shadow.x.array[:] = lit
-                rec.thermal.shadow.x.scatter_forward()
+            occ = self._panel_occluders() + [
+                box_triangles(b.q[:3], b.rotation(), lo, hi, -self.s) @ self.frame.T
+                for b, lo, hi in self.boxes]
+            owner = np.concatenate([np.full(len(t), j) for j, t in enumerate(occ)])
+            occ = np.concatenate(occ)
+            subs = [r.footprint_triangles() @ self.frame.T for r in self.receivers]
+            flat = np.concatenate([s.reshape(-1, 3, 3) for s in subs])
+            rid = np.concatenate([np.full(s.size // 9, k) for k, s in enumerate(subs)])
+            area = np.abs(polygon_area(flat))
+            i, j = _pairs(flat, occ, rid, owner)
+            n_occ = int(owner.max(initial=-1)) + 1
+            per = np.bincount(i * n_occ + owner[j], shadowed_areas(flat[i], occ[j]),
+                              minlength=len(flat) * n_occ).reshape(len(flat), n_occ)
+            shadow = np.minimum(per, area[:, None]).max(axis=1, initial=0.0)
+            start = 0
+            for rec, s in zip(self.receivers, subs):
+                m = s.size // 9
+                rec.set(shadow[start:start + m].reshape(s.shape[:3]).sum(axis=2),
+                        area[start:start + m].reshape(s.shape[:3]).sum(axis=2), self.tiny)
+                start += m
+
+
+def _pairs(rec: np.ndarray, occ: np.ndarray, rid: np.ndarray, owner: np.ndarray,
+           chunk: int = 1 << 20) -> tuple[np.ndarray, np.ndarray]:
+    """(receiver, occluder) triangle pairs whose bounding boxes in the plane overlap, with the
+    occluder not below the receiver and not the receiver's own plate, in row-major order."""
+    rlo, rhi = rec.min(axis=1), rec.max(axis=1)
+    olo, ohi = occ.min(axis=1), occ.max(axis=1)
+    step = max(1, chunk // max(len(occ), 1))
+    out_i, out_j = [], []
+    for s in range(0, len(rec), step):
+        lo, hi = rlo[s:s + step, None], rhi[s:s + step, None]
+        near = np.all((olo[None, :, :2] <= hi[..., :2]) & (ohi[None, :, :2] >= lo[..., :2]),
+                      axis=2) & (ohi[None, :, 2] >= lo[..., 2])
+        near &= owner[None, :] != rid[s:s + step, None]
+        i, j = np.nonzero(near)
+        out_i.append(i + s)
+        out_j.append(j)
+    return (np.concatenate(out_i) if out_i else np.zeros(0, int),
+            np.concatenate(out_j) if out_j else np.zeros(0, int))

@@ -12,8 +12,9 @@
 #
 # with t1, t2, t3 = 12, 108, 120 s (`--drive basic`), x0.5 (`fast`) or x1.5 (`slow`), the
 # same final displacement (Fig. 27). Sunlight along -z (alpha_0 = 0) heats each panel (Sec. 4,
-# RFTC: incidence from the deformed normal); c_s = 0 where a node's ray toward the sun hits
-# another panel or the satellite (rftc_fem/shadow.py, configuration of the last step).
+# RFTC: incidence from the deformed normal); c_s = the lit fraction of each node's footprint,
+# shadowed by the other panels and the satellite (rftc_fem/shadow.py, configuration of the
+# last step).
 # All panel positions, temperatures and multipliers are solved in one Newton per step.
 #
 # ```
@@ -85,6 +86,8 @@ def main(args: argparse.Namespace) -> dict:
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):
         scalars[p.name].update(th.quantities())
+        if scene.shadow is not None:
+            scalars[p.name]["c_s"] = th.shadow  # Q1 Function, written as it is
     if scene.contact is not None:
         for p in scene.panels:
             if any(pair.slave == p.name for pair in scene.contact.pairs):

@@ -44,41 +44,59 @@ def _check(out, ranks):
     assert s["max_hinge_residual"] < 1e-8
     assert s["max_drive_error"] < 1e-8
     assert s["max_wire_residual"] < 1e-8
-    assert (out / "fields.xdmf").exists() and (out / "fields.h5").exists()
+    assert (out / "fields.h5").exists()
+    xdmf = (out / "fields.xdmf").read_text()
+    for k in range(1, 5):
+        assert f"panel{k}_c_s" in xdmf
     assert (out / "fig22_temperature_gradients.png").stat().st_size > 1000
     d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
-    for col in ("P.x", "P.z", "P.u", "P.v", "P.w", "P.T1", "B.T1", "Q.z", "D.x", "drive.d"):
+    for col in ("P.x", "P.z", "P.u", "P.v", "P.w", "P.T1", "B.T1", "Q.T1", "D.T1", "Q.z", "D.x",
+                "drive.d"):
         assert col in d.dtype.names, col
     assert np.abs(d["D.x"] - 1.0 - d["drive.d"]).max() < 1e-8
-    assert np.all(d["P.T1"] == 0.0)           # P (h_1, bottom panel) is in the shadow
-    assert d["Q.T1"][-1] > 0.0                # Q (h_3) is lit
+    # stowed, panel k+1 lies over all of panel k (the same x- and y-range): every footprint
+    # of panels 1-3 is covered, c_s = 0, and T1 at P, B, Q
+    # (on panels 1, 2, 3) stays 0 (equal emissivities: no gradient without sunlight) but
+    # for the slivers that the unfolding uncovers, at most as wide as the largest x-motion
+    # dx of the stack's ends: a fraction <= dx / (h/2) of a footprint (h/2 its half-width),
+    # so |T1| <= dx / (h/2) times the lit value, that of D (panel 4, the top of the stack)
+    lit = np.abs(d["D.T1"]).max()
+    assert lit > 100.0
+    dx = max(np.ptp(d[f"{k}.x"]) for k in "PBQD")
+    half = 0.5 * s["panel_length"] / s["nx"]
+    for col in ("P.T1", "B.T1", "Q.T1"):
+        assert np.abs(d[col]).max() <= dx / half * lit, col
     return d
 
 
 @pytest.mark.mpi
-def test_deploy_quick_serial_and_two_ranks(tmp_path):
-    args = ["--quick", "--contact", "off", "--no-progress"]
-    run_script("deploy_array", *args, "--out", str(tmp_path / "s"))
+@pytest.mark.parametrize("contact", ["on", "off"])
+def test_deploy_quick_serial_equals_two_ranks(tmp_path, contact):
+    """Every probe column, heat and shadowing on, serial = 2 ranks to round-off (1e-8);
+    with contact: STS between adjacent panels and STRS against the satellite."""
+    args = ["--quick", "--contact", contact, "--no-progress"]
+    pictures = ["--pictures", "0.5"] if contact == "on" else []
+    run_script("deploy_array", *args, *pictures, "--out", str(tmp_path / "s"))
     run_script("deploy_array", *args, "--out", str(tmp_path / "p"), ranks=2)
     s, p = _check(tmp_path / "s", 1), _check(tmp_path / "p", 2)
     assert len(s) == len(p) > 5
-    for name in ("P.z", "B.x", "Q.z", "Q.T1"):
+    assert s.dtype.names == p.dtype.names
+    for name in s.dtype.names:
         assert np.abs(s[name] - p[name]).max() <= 1e-8 * max(np.abs(s[name]).max(), 1.0), name
+    if contact == "on":
+        _check_contact(tmp_path / "s")
 
 
-def test_deploy_quick_with_contact(tmp_path):
-    """STS between adjacent panels and STRS against the satellite in the monolithic solve."""
-    run_script("deploy_array", "--quick", "--contact", "on", "--no-progress",
-               "--pictures", "0.5", "--out", str(tmp_path))
-    s = json.loads((tmp_path / "summary.json").read_text())
+def _check_contact(out):
+    s = json.loads((out / "summary.json").read_text())
     assert s["contact"] == "on"
-    d = _check(tmp_path, 1)
+    d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
     for col in ("sts.force", "sts.penetration", "sts.active", "strs.force", "strs.slipping"):
         assert col in d.dtype.names, col
         assert np.all(np.isfinite(d[col])), col
     assert np.all(d["sts.active"] == 0)  # the stowed faces' gaps stay positive (hinge bands out)
-    xdmf = (tmp_path / "fields.xdmf").read_text()
+    xdmf = (out / "fields.xdmf").read_text()
     for k in range(2, 5):  # slaves: panels 2-4 on their neighbours, 1-2 on the satellite
         assert f"panel{k}_contact_pressure" in xdmf
-    assert (tmp_path / "contact.png").stat().st_size > 1000
-    assert (tmp_path / "picture_t0.5.png").stat().st_size > 5000  # Fig. 21-like view
+    assert (out / "contact.png").stat().st_size > 1000
+    assert (out / "picture_t0.5.png").stat().st_size > 5000  # Fig. 21-like view
