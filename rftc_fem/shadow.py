@@ -12,8 +12,8 @@ part whose ray toward the sun, y - t s (t > 0), meets an occluder. Geometry:
   at the cell corners), each cell drawn as the 4 triangles of the fan around its centre
   c = (r_0 + r_1 + r_2 + r_3)/4;
 - node i of a cell owns the quarter [r_i, (r_i + r_a)/2, c, (r_i + r_b)/2] of the cell (a, b
-  its neighbours; two triangles of the fan's halves); its footprint is the union of its
-  quarters in the cells around it (the lumped area of the Q1 basis function);
+  its neighbours), two triangles split at r_i - c; its footprint is the union of its
+  quarters in the cells around it (the area that int phi_i dA lumps on the node);
 - occluders: every other panel (a panel does not shadow itself: self-shadowing of a curled
   panel is neglected) and rigid boxes, axis-aligned in a body frame, [lo, hi] (m), posed by
   r_c, A(theta), through their faces toward the sun (which tile the box's projection once).
@@ -24,8 +24,10 @@ by the three edges of an occluder triangle and by the line where the occluder's 
 its triangles (capped at the triangle's area where a folded panel overlaps itself); of
 several occluders the largest counts (exact when their shadows nest, as in a stowed stack;
 otherwise A_shadow is a lower bound). So c_s is a continuous function of the positions:
-moving an occluder edge by d changes c_s by at most about 2 d / h (h the cell size), never by
-a whole node, and a node lying exactly under an occluder's edge is not a knife edge. On a
+moving an occluder edge by d changes c_s by at most d times the footprint's longest chord
+over its area (d / h for an edge along the grid lines of a square grid of spacing h, at most
+2 sqrt(2) d / h), never by a whole node; a node exactly under an occluder's edge is no knife
+edge. On a
 flat plate of parallelogram cells, the integral of the Q1 field, int (1 - c_s) dA, equals the
 shadowed area exactly (the footprint area is the integral of the node's basis function).
 
@@ -181,7 +183,7 @@ class _Receiver:
     def nodes(self) -> np.ndarray:
         return self.plate.r.x.array.reshape(-1, 3)[self.blocks]
 
-    def corners(self) -> np.ndarray:
+    def corners(self) -> tuple[np.ndarray, np.ndarray]:
         """(cells, 4, 3) deformed corner positions of the owned cells, and their centres."""
         p = self.plate.r.x.array.reshape(-1, 3)[self.cell_blocks]
         return p, p.mean(axis=1)
