@@ -77,7 +77,7 @@ def clip(poly: np.ndarray, plane: np.ndarray) -> np.ndarray:
     vertices move continuously with the data, so the areas of clipped polygons do too.
     """
     n, k, d = poly.shape
-    f = np.einsum("nkd,nd->nk", poly, plane[:, :d]) + plane[:, d:]
+    f = (poly @ plane[:, :d, None])[..., 0] + plane[:, d:]
     q, fq = np.roll(poly, -1, axis=1), np.roll(f, -1, axis=1)
     inside = f >= 0.0
     crossing = inside != (fq >= 0.0)
@@ -110,10 +110,10 @@ def shadowed_areas(rec: np.ndarray, occ: np.ndarray) -> np.ndarray:
                       e[..., 1] * bu[..., 0] - e[..., 0] * bu[..., 1]], axis=2)   # (n, 3, 4)
     # above the receiver: 2 area_B (h_B(y) - h_A) >= 0 with h_B(y) = sum_i h_i cross_i(y) /
     # 2 area_B, cross_i(y) = cross(e_{i+1}, y - b_{i+1}) the line of the edge opposite b_i
-    above = np.einsum("ni,nik->nk", b[..., 2], np.roll(lines, -1, axis=1))
+    above = (b[:, None, :, 2] @ np.roll(lines, -1, axis=1))[:, 0]
     above[:, 2] = -area2
     planes = np.concatenate([lines, above[:, None]], axis=1) * sg[:, None, None]   # (n, 4, 4)
-    f = np.einsum("nvd,npd->npv", a, planes[..., :3]) + planes[..., 3:]            # (n, 4, 3)
+    f = planes[..., :3] @ a.transpose(0, 2, 1) + planes[..., 3:]                   # (n, 4, 3)
     full = np.all(f >= 0.0, axis=(1, 2))
     # no area in common when the receiver lies on the far side of an occluder's line or
     # the occluder on the far side of a receiver edge (separating lines of two triangles)
