@@ -238,7 +238,7 @@ class ShadowCaster:
         size = max(float(np.ptp(r.nodes(), axis=0).max()) if len(r.nodes()) else 0.0
                    for r in self.receivers)
         size = max(self.comm.allreduce(size, op=MPI.MAX), 1.0)
-        self.tiny = 1e-12 * size ** 2    # footprints of smaller projected area count as lit
+        self.tiny = 1e-12 * size ** 2    # a footprint seen edge-on: c_s -> 1 as its A -> 0
 
     def _panel_occluders(self) -> list[np.ndarray]:
         """Every panel's fan triangles in (u, v, h), the same set and order on every rank."""
