@@ -582,7 +582,7 @@ def _panel_stresses(h: "Histories") -> Outcome:
     rows, ok = [], True
     for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
         k = int(np.argmin(np.abs(times - t_paper)))
-        per = [float(vm[k, node_plate == p].max()) for p in range(4)]
+        per = [float(vm[k, node_plate == p].max()) for p in (1, 2, 3, 4)]
         inner, outer = max(per[0], per[1]), max(per[2], per[3])
         if t_paper <= 60.0:
             ok &= inner > outer
