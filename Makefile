@@ -13,7 +13,7 @@ setup:
 
 # the richest scene that runs in a few minutes: hub + array in sunlight, RFTC (Sec. 7.1.1)
 demo: setup
-	$(PY) scripts/satellite_array.py --out results/demo --t-end 40
+	$(PY) scripts/satellite_array.py --out results/demo --t-end 40 --overwrite
 
 test: setup
 	$(PY) -m pytest -q tests

@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import os
 from pathlib import Path
 from typing import Sequence
 
@@ -54,21 +55,34 @@ class ProbeCSV:
 
 
 def write_summary(path: Path, summary: dict, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
-    """``summary.json`` (rank 0), numpy values converted."""
+    """``summary.json`` (rank 0): strict JSON, NaN and +-inf written as null, replaced
+    atomically (a temporary file renamed over it), so a reader never sees half a file."""
     if comm.rank != 0:
         return
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(json_safe(summary), indent=2, allow_nan=False) + "\n")
+    os.replace(tmp, path)
 
-    def conv(v):
-        if isinstance(v, (np.floating, np.integer)):
-            return v.item()
-        if isinstance(v, np.ndarray):
-            return v.tolist()
-        if isinstance(v, Path):
-            return str(v)
-        raise TypeError(f"cannot write {type(v)} to JSON")
 
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(summary, indent=2, default=conv) + "\n")
+def json_safe(value):
+    """``value`` with numpy scalars/arrays as Python numbers/lists, Paths as strings and
+    every non-finite float as None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [json_safe(v) for v in (value.tolist() if isinstance(value, np.ndarray)
+                                       else value)]
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        value = value.item()
+    if isinstance(value, float):
+        return value if np.isfinite(value) else None
+    if isinstance(value, Path):
+        return str(value)
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
 
 
 class PlateFields:
@@ -110,12 +124,13 @@ class PlateFields:
 
 
 def plot_probes(csv_path: Path, out_png: Path, columns: Sequence[str], title: str = "",
-                ylabels: Sequence[str] | None = None) -> None:
-    """One subplot per probe column against t (rank-0 helper)."""
+                ylabels: Sequence[str] | None = None, stopped_at: float | None = None) -> None:
+    """One subplot per probe column against t (rank-0 helper); ``stopped_at``: the time a
+    run that did not reach its end stopped, said in the title."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    data = np.genfromtxt(csv_path, delimiter=",", names=True, deletechars="")
+    data = np.atleast_1d(np.genfromtxt(csv_path, delimiter=",", names=True, deletechars=""))
     n = len(columns)
     fig, axes = plt.subplots(n, 1, figsize=(7, 2.4 * n), sharex=True, squeeze=False)
     for ax, col, lab in zip(axes[:, 0], columns, ylabels or columns):
@@ -123,7 +138,10 @@ def plot_probes(csv_path: Path, out_png: Path, columns: Sequence[str], title: st
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t (s)")
-    if title:
+    if stopped_at is not None:
+        title = f"{title} (stopped at t = {stopped_at:.6g} s)".lstrip()
+        axes[0, 0].set_title(title, color="red")
+    elif title:
         axes[0, 0].set_title(title)
     fig.tight_layout()
     fig.savefig(out_png, dpi=120)

@@ -1,8 +1,11 @@
 """Run a scene with the output contract of DESIGN.md section 5.
 
-``run_scene`` steps a Simulation and writes, as it goes: ``probes.csv`` (every step),
-``fields.xdmf`` (every ``write_every`` steps), and at the end -- also when the run stops
-early or raises -- ``summary.json`` and the probe plots.
+``run_scene`` steps a Simulation and writes, as it goes: ``summary.json`` with status
+"running" first, ``probes.csv`` (every step), ``fields.xdmf`` (every ``write_every`` steps),
+and at the end -- also when the run stops early or raises -- the final ``summary.json``
+(status "completed" or "stopped: <why>") and the probe plots (titled "stopped at t = ..."
+when the run did not reach t_end). After the first step, PETSc options of the command line
+that no solver used are an error (:func:`cli.check_petsc_options_used`).
 """
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ from dolfinx import common
 from dolfinx import io as dio
 from mpi4py import MPI
 
-from . import io, profiling
+from . import cli, io, profiling
 from .simulation import Simulation
 
 log = logging.getLogger(__name__)
@@ -58,6 +61,9 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
     comm.barrier()
+    head = {"scene": scene, "status": "running", "dofs": int(dofs), "t_start": t0,
+            "t_end": t_end, "dt": dt, "tol": tol, "mpi_ranks": comm.size, **output.switches}
+    io.write_summary(out / "summary.json", head)
     csv = io.ProbeCSV(out / "probes.csv", output.probe_names)
     start = time.perf_counter()
     xdmf = dio.XDMFFile(comm, str(out / "fields.xdmf"), "w") if output.plates else None
@@ -72,6 +78,8 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                 for w in writers:
                     w.write(t)
             counter["n"] += 1
+            if counter["n"] == 2:  # every solver has solved once: a typo shows up now
+                cli.check_petsc_options_used()
             while pending and t >= pending[0] - 1e-9 * max(1.0, abs(t)):
                 output.picture(t, out / f"picture_t{pending.pop(0):g}.png")
 
@@ -95,8 +103,14 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
         record(t0)
         stats = sim.run(t0, t_end, dt, dt_min=dt_min, tol=tol,
                         progress=(lambda t: bar.update(t - t0 - bar.n)) if bar else None)
+    except KeyboardInterrupt as err:  # Simulation.run says when; add by which signal
+        if not sim.stats.status.startswith("stopped"):
+            sim.stats.status = f"stopped: interrupted at t={sim.stats.t:.6g} s"
+        sim.stats.status += f" by {err}" if str(err) else ""
+        raise
     except Exception as err:  # leave readable outputs and say why
-        sim.stats.status = f"stopped: {type(err).__name__}: {err}"
+        sim.stats.status = (f"stopped: {err}" if isinstance(err, cli.UsageError)
+                            else f"stopped: {type(err).__name__}: {err}")
         raise
     finally:
         if bar:
@@ -105,22 +119,22 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
         csv.close()
         if xdmf is not None:
             xdmf.close()
-        summary = {"scene": scene, "status": stats.status, "dofs": int(dofs),
+        summary = {**head, "status": stats.status,
                    "steps": stats.steps, "rejected_steps": stats.rejected_steps,
                    "newton_iterations": stats.newton_iterations,
                    "max_newton_iterations": stats.max_newton_iterations,
-                   "t_end_reached": stats.t, "dt": dt, "tol": tol,
+                   "t_end_reached": stats.t,
                    "dt_min_used": stats.dt_min if stats.steps else None,
-                   "wall_time_s": time.perf_counter() - start, "mpi_ranks": comm.size,
-                   **output.switches}
+                   "wall_time_s": time.perf_counter() - start}
         parts = profiling.since(timers0)
         summary["timings_rank0"] = parts
         summary["step_cost"] = profiling.step_cost(parts, stats.steps, summary["wall_time_s"])
         if extra_summary is not None:
             summary.update(extra_summary())
         io.write_summary(out / "summary.json", summary)
+        stopped = None if stats.status == "completed" else stats.t
         if comm.rank == 0 and csv.rows:
             for p in output.plots:
                 io.plot_probes(out / "probes.csv", out / p.filename, p.columns, p.title,
-                               p.ylabels)
+                               p.ylabels, stopped_at=stopped)
     return summary

@@ -525,9 +525,10 @@ def _meshes(nxs) -> list[tuple[int, int]]:
     return [(nx, max(1, nx // 4)) for nx in nxs]
 
 
-if __name__ == "__main__":
+def from_command_line() -> None:
+    """Parse the command line (rftc_fem.cli) and run the comparison."""
     p = cli.parser("Cantilever plate: our ANCF plate vs Exudyn's ObjectANCFThinPlate, error "
-                   "against wall time (issue 6)", "bench_exudyn")
+                   "against wall time (issue 6)", "bench_exudyn", run_directory=False)
     p.add_argument("--static-nx", type=int, nargs="+", default=[4, 8, 16, 32],
                    help="nx of the static meshes (ny = nx/4); --quick: 4 8")
     p.add_argument("--dynamic-nx", type=int, nargs="+", default=[4, 8],
@@ -558,3 +559,7 @@ if __name__ == "__main__":
     main(_meshes(args.static_nx), [(m, s) for m in meshes for s in args.spp],
          [(m, s) for m in meshes for s in args.spp_nonlinear], reference, args.periods_linear,
          args.rho_inf, args.load_steps, args.out, not args.no_jit)
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

@@ -523,9 +523,10 @@ def _print_speedups(rows: list[dict]) -> None:
                       f"assembly + solve {s['newton_iter_s'] / r['newton_iter_s']:.2f}x")
 
 
-if __name__ == "__main__":
+def from_command_line() -> None:
+    """Parse the command line (rftc_fem.cli) and run the benchmark or one of its workers."""
     p = cli.parser("Clamped-plate benchmark: DOLFINx ANCF plate vs scikit-fem (issue 2)",
-                   "bench_plate")
+                   "bench_plate", run_directory=False)
     p.add_argument("--sizes", type=int, nargs="+", default=None,
                    help=f"n of the n x n meshes (default {list(DEFAULT_SIZES)}, --quick "
                         f"{list(QUICK_SIZES)})")
@@ -561,3 +562,7 @@ if __name__ == "__main__":
         sys.exit("run bench_plate.py in serial: it starts its own `mpirun -n 2` workers")
     main(sizes, repeat, args.out, tuple(args.ranks), tuple(args.models), not args.no_skfem,
          not args.no_compile, petsc_args)
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

@@ -50,7 +50,7 @@ def run_one(script: str, args: list[str], t_end: float, out: Path) -> dict:
     """Run a scene script serially; return its summary."""
     env = dict(os.environ, PYTHONPATH=str(HERE.parent))
     cmd = [sys.executable, str(HERE / script), *args, "--t-end", str(t_end), "--out", str(out),
-           "--no-progress"]
+           "--no-progress", "--overwrite"]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
@@ -71,10 +71,10 @@ def row(label: str, s: dict) -> dict:
 
 
 def main() -> None:
-    p = cli.parser("Cost of a time step, part by part, per scene", "bench_step_cost")
-    p.add_argument("--t-end", type=float, default=5.0, help="simulated time per scene (s)")
-    args = cli.parse(p)
-    cli.apply_quick(p, args, t_end=1.0)
+    p = cli.parser("Cost of a time step, part by part, per scene", "bench_step_cost",
+                   run_directory=False)
+    p.add_argument("--t-end", type=cli.positive, default=5.0, help="simulated time per scene (s)")
+    args = cli.parse(p, quick=dict(t_end=1.0))
     if MPI.COMM_WORLD.size > 1:
         p.error("run serially: each scene is started as its own process")
     out = Path(args.out)
@@ -102,4 +102,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli.main(main)

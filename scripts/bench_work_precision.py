@@ -196,18 +196,23 @@ def main(args) -> list[dict]:
     return rows
 
 
-if __name__ == "__main__":
+def from_command_line() -> list[dict]:
+    """Parse the command line (rftc_fem.cli) and run the study."""
     p = ct.parser()
     p.description = "Work-precision of monolithic / staggered / adaptive / RK4 (Sec. 6.2)"
-    p.set_defaults(out=Path("results/bench_work_precision"), t_end=1.0, flux="coupled")
-    p.add_argument("--dts", type=float, nargs="+", default=[0.08, 0.04, 0.02, 0.01])
-    p.add_argument("--tols", type=float, nargs="+", default=[1e-4, 1e-5, 1e-6])
+    p.set_defaults(out=Path("results/bench_work_precision"), t_end=1.0, flux="coupled",
+                   _run_directory=False)
+    p.add_argument("--dts", type=cli.positive, nargs="+", default=[0.08, 0.04, 0.02, 0.01])
+    p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-4, 1e-5, 1e-6])
     # RK4 is unstable above ~1.5e-5 s here (the BFS plate's membrane modes)
-    p.add_argument("--rk4-dts", type=float, nargs="+", default=[1e-5])
-    p.add_argument("--ref-factor", type=float, default=4.0)
-    args = cli.parse(p)
+    p.add_argument("--rk4-dts", type=cli.positive, nargs="+", default=[1e-5])
+    p.add_argument("--ref-factor", type=cli.positive, default=4.0)
+    args = cli.parse(p, quick=dict(t_end=0.2, dts=[0.02, 0.01], tols=[1e-5], rk4_dts=[1e-5]))
     for key, value in ct.FLUX[args.flux].items():
         if getattr(args, key) is None:
             setattr(args, key, value)
-    cli.apply_quick(p, args, t_end=0.2, dts=[0.02, 0.01], tols=[1e-5], rk4_dts=[1e-5])
-    main(args)
+    return main(args)
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

@@ -50,7 +50,7 @@ def run(scene: str, out: Path, t_end: float, nx: int, ny: int, dt: float,
     sc = SCENES[scene]
     cmd = [sys.executable, str(HERE / sc["script"]), *sc["args"], "--t-end", str(t_end),
            "--dt", str(dt), "--nx", str(nx), "--ny", str(ny), "--rho-inf", str(rho_inf),
-           "--out", str(out), "--no-progress"]
+           "--out", str(out), "--no-progress", "--overwrite"]
     if tol is not None:
         cmd += ["--tol", str(tol)]
     proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=str(HERE.parent)),
@@ -130,14 +130,13 @@ def plot(rows: list[dict], scene: str, path: Path) -> None:
 
 def main() -> None:
     p = cli.parser("Work-precision of the satellite and deployment scenes",
-                   "bench_work_precision_scenes", t_end=20.0)
+                   "bench_work_precision_scenes", t_end=20.0, run_directory=False)
     p.add_argument("--scenes", nargs="+", choices=tuple(SCENES), default=list(SCENES))
-    p.add_argument("--dts", type=float, nargs="+", default=[0.2, 0.1, 0.05])
-    p.add_argument("--tols", type=float, nargs="+", default=[1e-3, 1e-4])
-    p.add_argument("--rho-infs", type=float, nargs="+", default=[0.6, 0.9, 0.0])
-    p.add_argument("--ref-factor", type=float, default=4.0)
-    args = cli.parse(p)
-    cli.apply_quick(p, args, t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9])
+    p.add_argument("--dts", type=cli.positive, nargs="+", default=[0.2, 0.1, 0.05])
+    p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-3, 1e-4])
+    p.add_argument("--rho-infs", type=cli.unit_interval, nargs="+", default=[0.6, 0.9, 0.0])
+    p.add_argument("--ref-factor", type=cli.positive, default=4.0)
+    args = cli.parse(p, quick=dict(t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9]))
     if MPI.COMM_WORLD.size > 1:
         p.error("run serially: each case is started as its own process")
     out = Path(args.out)
@@ -159,4 +158,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli.main(main)

@@ -155,30 +155,31 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--flux", choices=sorted(FLUX), default="coupled",
                    help="constant: RFCT, q_T = 1067, alpha_0 = 0; coupled: RFTC, q_T = 2525, "
                         "alpha_0 = 65 deg")
-    g.add_argument("--q-t", type=float, help="q_T (W/m^2); default from --flux")
-    g.add_argument("--incidence", type=float, help="alpha_0 (degrees); default from --flux")
+    g.add_argument("--q-t", type=cli.nonnegative, help="q_T (W/m^2); default from --flux")
+    g.add_argument("--incidence", type=cli.finite, help="alpha_0 (degrees); default from --flux")
     g.add_argument("--thermal-model", choices=("rfct", "rftc", "rfc"),
                    help="default from --flux")
     p.set_defaults(model="linear")  # Sec. 6.2: the linear model is accurate for the cantilever
-    g.add_argument("--sun-azimuth", type=float, default=0.0,
+    g.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
                    help="direction of the rays' in-plane component (degrees from +x); "
                         "0 feeds the vibration, 180 damps it")
-    p.add_argument("--skip", type=float, default=1.5,
+    p.add_argument("--skip", type=cli.nonnegative, default=1.5,
                    help="seconds left out of the growth-rate fit (start-up)")
-    p.add_argument("--write-every", type=int, default=10, help="XDMF output every N steps")
+    p.add_argument("--write-every", type=cli.count, default=10, help="XDMF output every N steps")
     return p
 
 
-def parse(argv=None) -> argparse.Namespace:
-    """Parsed arguments with the --flux defaults and --quick applied."""
+def parse(argv=None, run_directory: bool = True) -> argparse.Namespace:
+    """Parsed arguments with the --flux defaults and --quick applied; ``run_directory``
+    False: the caller owns --out (it is not claimed, cli.claim_directory)."""
     p = parser()
-    args = cli.parse(p, argv)
+    p.set_defaults(_run_directory=run_directory)
+    args = cli.parse(p, argv, quick=dict(nx=4, ny=2, t_end=8.0))  # coarse mesh, 6 periods
     for key, value in FLUX[args.flux].items():
         if getattr(args, key) is None:
             setattr(args, key, value)
-    cli.apply_quick(p, args, nx=4, ny=2, t_end=8.0)  # coarse mesh, 6 periods
     return args
 
 
 if __name__ == "__main__":
-    main(parse())
+    cli.main(lambda: main(parse()))

@@ -109,16 +109,13 @@ def parser() -> argparse.ArgumentParser:
                    "clamped_plate_thermal", t_end=T_END, dt=DT)
     add_plate_arguments(p, nx=16, ny=8)
     g = p.add_argument_group("heat load (paper Sec. 6.1)")
-    g.add_argument("--q-t", type=float, default=1067.0, help="q_T, the solar flux (W/m^2)")
-    g.add_argument("--incidence", type=float, default=0.0, help="alpha_0 (degrees)")
+    g.add_argument("--q-t", type=cli.nonnegative, default=1067.0, help="q_T, the solar flux (W/m^2)")
+    g.add_argument("--incidence", type=cli.finite, default=0.0, help="alpha_0 (degrees)")
     g.add_argument("--thermal-model", choices=("rfct", "rftc", "rfc"), default="rfct",
                    help="constant incidence (rfct), deformed normal (rftc), no heat (rfc)")
-    p.add_argument("--write-every", type=int, default=10, help="XDMF output every N steps")
+    p.add_argument("--write-every", type=cli.count, default=10, help="XDMF output every N steps")
     return p
 
 
 if __name__ == "__main__":
-    p = parser()
-    args = cli.parse(p)
-    cli.apply_quick(p, args, nx=8, ny=4, t_end=1.0, dt=0.02)  # coarse mesh, 1 s
-    main(args)
+    cli.main(lambda: main(cli.parse(parser(), quick=dict(nx=8, ny=4, t_end=1.0, dt=0.02))))

@@ -114,37 +114,44 @@ def main(args: argparse.Namespace) -> dict:
         return out
 
     output = SceneOutput(probe_names=scene.probe_names, sample=scene.sample,
-                         plates=scene.panels if args.write_every > 0 else (),
+                         plates=scene.panels,
                          scalars=scalars,
                          plots=plots(scene.thermals != [] and thermal, args.drive,
                                      scene.contact is not None),
                          switches=scene.switches, picture_times=args.pictures or (),
                          picture=picture)
     summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
-                        args.dt, scene.dofs, write_every=max(args.write_every, 1),
+                        args.dt, scene.dofs, write_every=args.write_every,
                         progress=not args.no_progress, extra_summary=constraint_summary,
                         tol=args.tol)
     return comm.bcast(summary, root=0)
 
 
-if __name__ == "__main__":
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli) and run the deployment."""
     p = cli.parser("Deployment of a folded solar array (Sec. 7.2)", "deploy_array",
                    t_end=200.0, dt=0.05)
     sa.add_arguments(p)
     p.set_defaults(length=5.0, width=1.0, nx=4, ny=2, solar_angle=0.0, write_every=20,
                    pictures=[30.0, 60.0, 90.0, 120.0, 200.0])  # Fig. 21
-    p.add_argument("--theta0", type=float, default=2.0, help="stowed angle between panels (deg)")
+    p.add_argument("--theta0", type=cli.Number(low=0.0, high=180.0, low_open=True,
+                                               high_open=True),
+                   default=2.0, help="stowed angle between panels (deg)")
     p.add_argument("--drive", choices=tuple(DRIVES), default="basic", help="Eq. (55) variant")
     p.add_argument("--thermal", choices=("on", "off"), default="on")
     p.add_argument("--contact", choices=("on", "off"), default="on",
                    help="STS contact between adjacent panels, STRS panels 1-2 vs the satellite")
     p.add_argument("--shadow", choices=("on", "off"), default="on", help="shadowing c_s")
     p.add_argument("--temperature-space", choices=("Q1", "Q2", "hermite"), default="Q2")
-    args = cli.parse(p)
-    cli.apply_quick(p, args, t_end=1.0, dt=0.1, nx=2, ny=2, write_every=5,
-                    temperature_space="Q1")
+    args = cli.parse(p, quick=dict(t_end=1.0, dt=0.1, nx=2, ny=2, write_every=5,
+                                   temperature_space="Q1"))
     s = main(args)
     if MPI.COMM_WORLD.rank == 0:
         print(f"deploy_array ({args.drive}, thermal {args.thermal}, contact {args.contact}): "
               f"{s['status']}, {s['steps']} steps, {s['wall_time_s']:.1f} s, max hinge |Phi| = "
               f"{s['max_hinge_residual']:.2e}, max |x_D - d| = {s['max_drive_error']:.2e}")
+    return s
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

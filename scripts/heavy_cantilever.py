@@ -87,12 +87,17 @@ def main(out: Path = Path("results/heavy_cantilever"), t_end: float = 4.0, dt: f
     return summary
 
 
-if __name__ == "__main__":
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli) and run."""
     p = cli.parser("Heavy cantilever plate released under gravity", "heavy_cantilever", t_end=4.0, dt=0.02)
-    p.add_argument("--nx", type=int, default=16, help="elements along the length")
-    p.add_argument("--ny", type=int, default=8, help="elements across the width")
-    p.add_argument("--rho-inf", type=float, default=0.6, help="generalized-alpha rho_inf")
-    args = cli.parse(p)
-    cli.apply_quick(p, args, nx=8, ny=4, t_end=0.4)
-    main(out=args.out, t_end=args.t_end, dt=args.dt, nx=args.nx, ny=args.ny,
-         rho_inf=args.rho_inf, progress=not args.no_progress)
+    p.add_argument("--nx", type=cli.count, default=16, help="elements along the length")
+    p.add_argument("--ny", type=cli.count, default=8, help="elements across the width")
+    p.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
+                   help="generalized-alpha rho_inf")
+    args = cli.parse(p, quick=dict(nx=8, ny=4, t_end=0.4))
+    return main(out=args.out, t_end=args.t_end, dt=args.dt, nx=args.nx, ny=args.ny,
+                rho_inf=args.rho_inf, progress=not args.no_progress)
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

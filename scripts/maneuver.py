@@ -51,14 +51,14 @@ def phase_diagram(out: Path, model: str) -> None:
     plt.close(fig)
 
 
-if __name__ == "__main__":
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli) and run the maneuver."""
     p = cli.parser("Maneuvering satellite with a solar array (Sec. 7.1.3)", "maneuver",
                    t_end=300.0, dt=0.05)
     sa.add_arguments(p)
-    p.add_argument("--t-b", type=float, default=200.0, help="end of the maneuver (s)")
-    p.add_argument("--omega-s", type=float, default=np.pi / 50.0, help="omega_s (rad/s)")
-    args = cli.parse(p)
-    cli.apply_quick(p, args, t_end=4.0, nx=8, ny=1, write_every=20, t_b=16.0)
+    p.add_argument("--t-b", type=cli.positive, default=200.0, help="end of the maneuver (s)")
+    p.add_argument("--omega-s", type=cli.finite, default=np.pi / 50.0, help="omega_s (rad/s)")
+    args = cli.parse(p, quick=dict(t_end=4.0, nx=8, ny=1, write_every=20, t_b=16.0))
     t_b, w_s = args.t_b, args.omega_s
 
     def motion(t: float):
@@ -82,3 +82,8 @@ if __name__ == "__main__":
         print(f"maneuver ({args.model}): {summary['status']}, {summary['steps']} steps, "
               f"{summary['wall_time_s']:.1f} s, |omega_y - Eq. 54| <= "
               f"{summary['omega_y_max_error']:.2e} rad/s")
+    return summary
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

@@ -50,26 +50,33 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     d = TABLE1
     p.add_argument("--model", choices=("rftc", "rfct", "rfc"), default="rftc",
                    help="RFTC: incidence from the deformed normal; RFCT: constant; RFC: no heat")
-    p.add_argument("--solar-angle", type=float, default=65.0, help="a0 (deg)")
-    p.add_argument("--specific-heat", type=float, default=d["specific_heat"], help="c (J/kg/K)")
-    p.add_argument("--damping", type=float, default=d["damping"], help="mu (1/s)")
-    p.add_argument("--E", type=float, default=d["E"])
-    p.add_argument("--nu", type=float, default=d["nu"])
-    p.add_argument("--rho", type=float, default=d["rho"])
-    p.add_argument("--thickness", type=float, default=d["thickness"])
-    p.add_argument("--alpha", type=float, default=d["alpha"], help="thermal expansion (1/K)")
-    p.add_argument("--conductivity", type=float, default=d["conductivity"])
-    p.add_argument("--solar-flux", type=float, default=d["S0"], help="S0 (W/m^2)")
-    p.add_argument("--absorptivity", type=float, default=d["absorptivity"])
-    p.add_argument("--emissivity", type=float, default=d["emissivity"])
-    p.add_argument("--reference-temperature", type=float, default=d["T_ref"])
-    p.add_argument("--length", type=float, default=8.0)
-    p.add_argument("--width", type=float, default=1.0)
-    p.add_argument("--nx", type=int, default=16)
-    p.add_argument("--ny", type=int, default=2)
-    p.add_argument("--rho-inf", type=float, default=0.6)
-    p.add_argument("--write-every", type=int, default=10, help="XDMF every N steps")
-    p.add_argument("--pictures", type=float, nargs="*", default=None,
+    p.add_argument("--solar-angle", type=cli.finite, default=65.0, help="a0 (deg)")
+    p.add_argument("--specific-heat", type=cli.positive, default=d["specific_heat"],
+                   help="c (J/kg/K)")
+    p.add_argument("--damping", type=cli.nonnegative, default=d["damping"], help="mu (1/s)")
+    p.add_argument("--E", type=cli.positive, default=d["E"], help="Young's modulus (Pa)")
+    p.add_argument("--nu", type=cli.poisson_ratio, default=d["nu"], help="Poisson ratio")
+    p.add_argument("--rho", type=cli.positive, default=d["rho"], help="density (kg/m^3)")
+    p.add_argument("--thickness", type=cli.positive, default=d["thickness"], help="h (m)")
+    p.add_argument("--alpha", type=cli.finite, default=d["alpha"],
+                   help="thermal expansion (1/K)")
+    p.add_argument("--conductivity", type=cli.positive, default=d["conductivity"],
+                   help="kbar (W/m/K)")
+    p.add_argument("--solar-flux", type=cli.nonnegative, default=d["S0"], help="S0 (W/m^2)")
+    p.add_argument("--absorptivity", type=cli.unit_interval, default=d["absorptivity"],
+                   help="alpha_m of both faces")
+    p.add_argument("--emissivity", type=cli.unit_interval, default=d["emissivity"],
+                   help="zeta of both faces")
+    p.add_argument("--reference-temperature", type=cli.nonnegative, default=d["T_ref"],
+                   help="T_r (K)")
+    p.add_argument("--length", type=cli.positive, default=8.0, help="array length (m)")
+    p.add_argument("--width", type=cli.positive, default=1.0, help="array width (m)")
+    p.add_argument("--nx", type=cli.count, default=16, help="elements along the length")
+    p.add_argument("--ny", type=cli.count, default=2, help="elements across the width")
+    p.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
+                   help="generalized-alpha rho_inf")
+    p.add_argument("--write-every", type=cli.count, default=10, help="XDMF every N steps")
+    p.add_argument("--pictures", type=cli.nonnegative, nargs="*", default=None,
                    help="times (s) of PNG pictures of the deformed system (no value: none)")
 
 
@@ -138,18 +145,25 @@ STUDY = {"solar_angle": [45.0, 65.0, 80.0], "specific_heat": [460.5, 921.0, 1842
          "damping": [1e-4, 1e-3, 1e-2]}
 
 
-def study(args: argparse.Namespace) -> None:
-    """Run the three parameter sweeps (RFTC) and plot hub.wy for each (Fig. 15)."""
+def study(args: argparse.Namespace) -> dict:
+    """Run the three parameter sweeps (RFTC) and plot hub.wy for each (Fig. 15); the
+    summary lists the status of each run."""
     import copy
     comm = MPI.COMM_WORLD
     curves = {}
+    summary = {"scene": "satellite_array/study", "status": "running", "runs": {}}
+    io.write_summary(Path(args.out) / "summary.json", summary)
     for name, values in STUDY.items():
         for v in values:
             a = copy.copy(args)
             setattr(a, name, v)
             a.model = "rftc"
             out = Path(args.out) / f"{name}_{v:g}"
-            run(a, out)
+            summary["runs"][out.name] = run(a, out)["status"]
+            if summary["runs"][out.name] != "completed":
+                summary["status"] = f"stopped: run {out.name}: {summary['runs'][out.name]}"
+                io.write_summary(Path(args.out) / "summary.json", summary)
+                return summary
             if comm.rank == 0:
                 d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True,
                                   deletechars="")
@@ -167,20 +181,27 @@ def study(args: argparse.Namespace) -> None:
         axes[-1].set_xlabel("t (s)")
         fig.tight_layout()
         fig.savefig(Path(args.out) / "fig15_study.png", dpi=120)
+    summary["status"] = "completed"
+    io.write_summary(Path(args.out) / "summary.json", summary)
+    return summary
 
 
-if __name__ == "__main__":
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli) and run the scene or the study."""
     p = cli.parser("Satellite with a solar array in sunlight (Sec. 7.1.1-7.1.2)",
                    "satellite_array", t_end=100.0, dt=0.05)
     add_arguments(p)
     p.add_argument("--study", action="store_true", help="the parameter sweeps of Fig. 15")
-    args = cli.parse(p)
-    cli.apply_quick(p, args, t_end=2.0, nx=8, ny=1, write_every=20)
+    args = cli.parse(p, quick=dict(t_end=2.0, nx=8, ny=1, write_every=20))
     if args.study:
-        study(args)
-    else:
-        s = run(args, Path(args.out), picture_times=(args.t_end,) if args.pictures is None
-                  else args.pictures)
-        if MPI.COMM_WORLD.rank == 0:
-            print(f"satellite_array ({args.model}): {s['status']}, {s['steps']} steps, "
-                  f"{s['wall_time_s']:.1f} s, max |Phi| = {s['max_constraint_residual']:.2e}")
+        return study(args)
+    s = run(args, Path(args.out), picture_times=(args.t_end,) if args.pictures is None
+            else args.pictures)
+    if MPI.COMM_WORLD.rank == 0:
+        print(f"satellite_array ({args.model}): {s['status']}, {s['steps']} steps, "
+              f"{s['wall_time_s']:.1f} s, max |Phi| = {s['max_constraint_residual']:.2e}")
+    return s
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

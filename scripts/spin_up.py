@@ -101,16 +101,21 @@ def run(out: Path, nx: int = 10, width: float = 0.5, dt: float = 0.01, t_end: fl
                      write_every=write_every, progress=progress)
 
 
-if __name__ == "__main__":
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli) and run the spin-up."""
     p = cli.parser("Spin-up of a flexible beam (Simo & Vu-Quoc 1986) as a plate strip",
                    "spin_up", t_end=30.0, dt=0.01)
-    p.add_argument("--nx", type=int, default=10, help="elements along the beam")
-    p.add_argument("--width", type=float, default=0.5, help="strip width b (m)")
-    p.add_argument("--rho-inf", type=float, default=0.8)
-    p.add_argument("--write-every", type=int, default=10, help="XDMF every N steps")
-    args = cli.parse(p)
-    cli.apply_quick(p, args, t_end=16.0, dt=0.02, nx=6)
+    p.add_argument("--nx", type=cli.count, default=10, help="elements along the beam")
+    p.add_argument("--width", type=cli.positive, default=0.5, help="strip width b (m)")
+    p.add_argument("--rho-inf", type=cli.unit_interval, default=0.8)
+    p.add_argument("--write-every", type=cli.count, default=10, help="XDMF every N steps")
+    args = cli.parse(p, quick=dict(t_end=16.0, dt=0.02, nx=6))
     s = run(Path(args.out), args.nx, args.width, args.dt, args.t_end, args.rho_inf,
             not args.no_progress, args.write_every)
     if MPI.COMM_WORLD.rank == 0:
         print(f"spin_up: {s['status']}, {s['steps']} steps, {s['wall_time_s']:.1f} s")
+    return s
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)

@@ -330,7 +330,7 @@ def long_thermal(out: Path, quick: bool) -> None:
     t_end = 60.0 if quick else 1000.0
     ct.main(ct.parse(["--flux", "coupled", "--nx", "4", "--ny", "2", "--dt", "0.1",
                       "--t-end", str(t_end), "--out", str(out), "--no-progress",
-                      "--write-every", "100000"]))
+                      "--write-every", "100000"], run_directory=False))
 
 
 def check_long(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:

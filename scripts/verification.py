@@ -9,13 +9,16 @@
 # python scripts/verification.py cantilever-moment --turns 1 -rftc_snes_monitor
 # ```
 #
-# Each writes `DIR/summary.json` with a `result` object and, for the dynamic case,
-# `DIR/probes.csv` and a plot. References (Timoshenko & Woinowsky-Krieger, *Theory of Plates
-# and Shells*, Tables 8 and 35; Euler-Bernoulli cantilever eigenvalue 1.8751) sit beside the
-# results as `reference`.
+# Each writes `DIR/summary.json` (default DIR: results/verification/CASE) with a `result`
+# object and, for the dynamic case, `DIR/probes.csv` and a plot. References (Timoshenko &
+# Woinowsky-Krieger, *Theory of Plates and Shells*, Tables 8 and 35; Euler-Bernoulli
+# cantilever eigenvalue 1.8751) sit beside the results as `reference`. With `--check` the
+# script compares the result with its reference (`CHECKS`: the measure and its tolerance,
+# `--check-tol` to change it), prints both numbers and exits with status 1 outside it.
 from __future__ import annotations
 
-import sys
+import argparse
+import inspect
 import time
 from pathlib import Path
 
@@ -256,17 +259,52 @@ CASES = {
 }
 
 
+# ## --check: how far each result is from its reference, and how far it may be
+# (the tolerances of tests/test_plate_statics.py and tests/test_plate_dynamics.py)
+def _relative(key: str):
+    return lambda s: abs(s["result"][key] / s["reference"][key] - 1.0)
+
+
+CHECKS = {
+    # 16 x 16 BFS: discretisation error 1e-5, the nonlinear model at w/h ~ 1e-3 adds ~1e-6
+    "clamped-plate": ("|w_center / closed form - 1|", _relative("w_center"), 1e-3),
+    "simply-supported-plate": ("|w_center / closed form - 1|", _relative("w_center"), 1e-3),
+    # 1 % of L; the discretisation error at nx = 16 is 6e-4 L
+    "cantilever-moment": ("|tip - arc| / L", lambda s: float(np.linalg.norm(
+        np.subtract(s["result"]["tip"], s["reference"]["tip"])) / s["parameters"].get("L", 1.0)),
+        1e-2),
+    # 2 %; at dt = T1/50 the trapezoidal rule's period error is 0.13 %
+    "cantilever-vibration": ("|f1 / Euler-Bernoulli - 1|", _relative("f1_hz"), 2e-2),
+    # round-off: ~10 eps per strain, force scale E h a_e b_e
+    "rigid-motion": ("max |Q_e| / (E h a_e b_e)", lambda s: s["result"]["max_elastic_force"] /
+                     s["reference"]["force_scale"], 1e3 * np.finfo(float).eps),
+}
+
+
+def check(case: str, summary: dict, tolerance: float | None = None) -> dict:
+    """The --check record of a case: measure, its value, the tolerance, passed or not."""
+    measure, error, default = CHECKS[case]
+    tol = default if tolerance is None else tolerance
+    value = float(error(summary))
+    return {"measure": measure, "value": value, "tolerance": tol,
+            "passed": bool(np.isfinite(value) and value <= tol)}
+
+
 def main(case: str, out: Path | None = None, **params) -> dict:
     """Run one named case; write DIR/summary.json (rank 0) and return the summary."""
     if case not in CASES:
         raise ValueError(f"unknown case {case!r}; choose from {sorted(CASES)}")
     start = time.perf_counter()
+    parameters = dict(params)
+    if out is not None:
+        io.write_summary(Path(out) / "summary.json",
+                         {"scene": f"verification/{case}", "status": "running",
+                          "mpi_ranks": MPI.COMM_WORLD.size, "parameters": parameters})
     if case == "cantilever-vibration":
         params["out"] = out
     summary = CASES[case](**params)
     summary.update({"scene": f"verification/{case}", "mpi_ranks": MPI.COMM_WORLD.size,
-                    "wall_time_s": time.perf_counter() - start,
-                    "parameters": {k: v for k, v in params.items() if k != "out"}})
+                    "wall_time_s": time.perf_counter() - start, "parameters": parameters})
     summary.setdefault("steps", summary.get("load_steps", 1))
     summary.setdefault("rejected_steps", 0)
     if out is not None:
@@ -274,36 +312,82 @@ def main(case: str, out: Path | None = None, **params) -> dict:
     return summary
 
 
-if __name__ == "__main__":
+def case_parameters(case: str) -> set[str]:
+    """Keyword parameters the case's function takes (those a user may set)."""
+    fn = plate_under_pressure if case.endswith("plate") else CASES[case]
+    return set(inspect.signature(fn).parameters) - {"support", "out", "progress"}
+
+
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli), run the case and, with --check, judge it."""
     p = cli.parser("ANCF plate verification cases (paper Sec. 2)", "verification")
     p.add_argument("case", choices=sorted(CASES))
-    for name, default in [("a", None), ("b", None), ("L", None), ("h", None), ("E", None),
-                          ("nu", None), ("q", None), ("rho", None), ("turns", None),
-                          ("angle", None)]:
-        p.add_argument(f"--{name}", type=float, default=default)
-    p.add_argument("--nx", type=int)
-    p.add_argument("--ny", type=int)
-    p.add_argument("--steps", type=int, help="load steps (cantilever-moment)")
-    p.add_argument("--dt", type=float)
-    p.add_argument("--t-end", type=float)
-    p.add_argument("--rho-inf", type=float)
-    p.add_argument("--tol", type=float, help="adaptive step: local error tolerance (m)")
+    for name, kind, what in [("a", cli.positive, "plate length (m)"),
+                             ("b", cli.positive, "plate width (m)"),
+                             ("L", cli.positive, "strip length (m)"),
+                             ("h", cli.positive, "thickness (m)"),
+                             ("E", cli.positive, "Young's modulus (Pa)"),
+                             ("nu", cli.poisson_ratio, "Poisson ratio"),
+                             ("q", cli.finite, "pressure (Pa)"),
+                             ("rho", cli.positive, "density (kg/m^3)"),
+                             ("turns", cli.finite, "end moment in turns of the strip"),
+                             ("angle", cli.finite, "rigid rotation angle (rad)")]:
+        p.add_argument(f"--{name}", type=kind, help=what)
+    p.add_argument("--nx", type=cli.count)
+    p.add_argument("--ny", type=cli.count)
+    p.add_argument("--steps", type=cli.count, help="load steps (cantilever-moment)")
+    p.add_argument("--dt", type=cli.positive, help="time step (s)")
+    p.add_argument("--t-end", type=cli.positive, help="end time (s)")
+    p.add_argument("--rho-inf", type=cli.unit_interval)
+    p.add_argument("--tol", type=cli.positive, help="adaptive step: local error tolerance (m)")
     p.add_argument("--linear", action="store_true", help="small-deformation plate model")
-    p.add_argument("--quadrature-degree", type=int)
-    args = cli.parse(p)
+    p.add_argument("--quadrature-degree", type=cli.count)
+    p.add_argument("--check", action="store_true",
+                   help="compare with the closed form; exit status 1 outside the tolerance")
+    p.add_argument("--check-tol", type=cli.positive,
+                   help="tolerance of --check (default: the case's, see CHECKS)")
+    flags = {"case", "out", "overwrite", "quick", "no_progress", "log_level", "traceback",
+             "linear", "check", "check_tol"}
+
+    def cross_check(args: argparse.Namespace) -> None:
+        if args.out == p.get_default("out"):
+            args.out = args.out / args.case
+        given = {k for k, v in vars(args).items()
+                 if v is not None and not k.startswith("_") and k not in flags}
+        allowed = case_parameters(args.case) | ({"linear"} if args.linear else set())
+        extra = sorted(given - allowed)
+        if extra:
+            raise cli.UsageError(f"argument --{extra[0].replace('_', '-')}: not a parameter "
+                                 f"of {args.case}")
+        if args.linear and "linear" not in case_parameters(args.case):
+            raise cli.UsageError(f"argument --linear: not a parameter of {args.case}")
+        if args.check and args.case.endswith("plate") and (args.a or 1.0) != (args.b or 1.0):
+            raise cli.UsageError("argument --check: the closed form is for a square plate "
+                                 "(--a = --b)")
+
+    args = cli.parse(p, check=cross_check)
     params = {k: v for k, v in vars(args).items()
-              if v is not None and k not in ("case", "out", "quick", "no_progress", "log_level",
-                                             "linear")}
+              if v is not None and not k.startswith("_") and k not in flags}
     if args.linear:
         params["linear"] = True
     if args.case == "cantilever-vibration":
         params["progress"] = not args.no_progress
         if args.quick:
             params.setdefault("periods", 2.0)
-    try:
-        s = main(args.case, out=args.out, **params)
-    except TypeError as err:
-        print(f"verification.py {args.case}: {err}", file=sys.stderr)
-        sys.exit(2)
+    s = main(args.case, out=args.out, **params)
     if MPI.COMM_WORLD.rank == 0:
         print(f"{args.case}: {s['result']}  (reference {s['reference']}, status {s['status']})")
+    if args.check and s["status"] == "completed":
+        s["check"] = check(args.case, s, args.check_tol)
+        io.write_summary(Path(args.out) / "summary.json", s)
+        c = s["check"]
+        line = f"{args.case}: {c['measure']} = {c['value']:.3e}, tolerance {c['tolerance']:.3e}"
+        if not c["passed"]:
+            raise cli.CheckFailed(line)
+        if MPI.COMM_WORLD.rank == 0:
+            print(f"check passed: {line}")
+    return s
+
+
+if __name__ == "__main__":
+    cli.main(from_command_line)
