@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import functools
 import logging
 import math
 import shlex
@@ -261,8 +262,9 @@ def unused_petsc_options() -> list[str]:
         return []
     used = ctypes.c_int(0)
     unused = []
+    options_used = _petsc_options_used()
     for name in dict.fromkeys(_given_petsc):
-        if _PETSC_OPTIONS_USED(None, name.encode(), ctypes.byref(used)) != 0:
+        if options_used(None, name.encode(), ctypes.byref(used)) != 0:
             raise RuntimeError(f"PetscOptionsUsed failed for {name}")
         if not used.value:
             unused.append(f"-{name}")
@@ -277,16 +279,15 @@ def check_petsc_options_used() -> None:
                          "this scene lacks): " + " ".join(unused))
 
 
+@functools.cache
 def _petsc_options_used():
-    """PetscOptionsUsed(options, name, &flag) of the libpetsc petsc4py is linked to
-    (petsc4py has no binding; looked up through petsc4py's own module)."""
+    """PetscOptionsUsed(options, name, &flag) of the libpetsc petsc4py is linked to:
+    petsc4py (3.18, 3.22) has no binding, so it is looked up through petsc4py's extension
+    module, whose handle also finds the symbols of the libraries it links."""
     fn = ctypes.CDLL(PETSc.__file__).PetscOptionsUsed
     fn.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.POINTER(ctypes.c_int)]
     fn.restype = ctypes.c_int
     return fn
-
-
-_PETSC_OPTIONS_USED = _petsc_options_used()
 
 
 # ## Exit status

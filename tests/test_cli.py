@@ -100,6 +100,15 @@ def test_unknown_argument_is_refused(tmp_path, args, expect):
     assert expect in line, line
 
 
+# stability_matrix.py drives child processes with its own argparse (usage + error, exit 2)
+@pytest.mark.parametrize("script", sorted(p.stem for p in SCRIPTS.glob("*.py")
+                                          if p.stem != "stability_matrix"))
+def test_every_script_refuses_a_stray_word(tmp_path, script):
+    line = _refused(script, *(["rigid-motion"] if script == "verification" else []),
+                    "stray", out=tmp_path / "out")
+    assert line == f"{script}.py: error: unrecognized argument 'stray'"
+
+
 def test_traceback_on_request(tmp_path):
     proc = run_script("satellite_array", "--E", "inf", "--traceback", "--out",
                       str(tmp_path / "out"), check=False)

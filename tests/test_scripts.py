@@ -24,8 +24,8 @@ def test_unknown_case_is_refused(tmp_path):
 def test_bad_parameter_names_the_parameter(tmp_path):
     proc = run_script("verification", "clamped-plate", "--h", "-0.01", "--out", str(tmp_path),
                       check=False)
-    assert proc.returncode != 0
-    assert "thickness" in proc.stderr
+    assert proc.returncode == 2
+    assert "argument --h: must be a finite number > 0, got '-0.01'" in proc.stderr
 
 
 @pytest.mark.mpi
