@@ -197,7 +197,8 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
             csv.close()
             io.plot_probes(out / "probes.csv", out / "tip_deflection.png", ["P.w", "energy"],
                            title=f"Cantilever strip, rho_inf = {rho_inf}",
-                           ylabels=["tip w (m)", "K + U (J)"])
+                           ylabels=["tip w (m)", "K + U (J)"],
+                           stopped_at=None if stats.status == "completed" else stats.t)
     result = comm.bcast(result, root=0)
     return {"result": result, "reference": {"f1_hz": f_ref}, "dofs": system.size,
             "steps": stats.steps, "rejected_steps": stats.rejected_steps,
