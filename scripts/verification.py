@@ -362,6 +362,8 @@ def from_command_line() -> dict:
                                  f"of {args.case}")
         if args.linear and "linear" not in case_parameters(args.case):
             raise cli.UsageError(f"argument --linear: not a parameter of {args.case}")
+        if args.turns == 0:  # the arc's radius L / (2 pi turns)
+            raise cli.UsageError("argument --turns: must not be 0")
         if args.check and args.case.endswith("plate") and (args.a or 1.0) != (args.b or 1.0):
             raise cli.UsageError("argument --check: the closed form is for a square plate "
                                  "(--a = --b)")

@@ -81,6 +81,7 @@ def _refused(script, *args, out):
     ("cantilever_thermal", ["--ny", "1.5"], "--ny"),
     ("verification", ["clamped-plate", "--h", "-0.01"], "--h"),
     ("verification", ["clamped-plate", "--turns", "1"], "--turns"),  # not this case's
+    ("verification", ["cantilever-moment", "--turns", "0"], "--turns"),  # was ZeroDivisionError
 ])
 def test_bad_value_is_one_line_naming_the_option(tmp_path, script, args, expect):
     line = _refused(script, *args, out=tmp_path / "out")
