@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 import pytest
+from petsc4py import PETSc
 
 from conftest import ROOT, SCRIPTS
 
@@ -130,6 +131,35 @@ def test_value_checks():
             with pytest.raises(Exception) as err:
                 check(text)
             assert repr(text) in str(err.value)
+
+
+def test_petsc_arguments_and_their_use(monkeypatch):
+    """Values (also negative numbers) stay with their option; an option SNES read counts as
+    used (its value is in effect), a misspelt one does not."""
+    monkeypatch.setattr(cli, "_given_petsc", [])
+    p = cli.parser("test", "test", run_directory=False)
+    args = ["-rftc_t_snes_max_it", "7", "-rftc_t_snes_atol", "-1e-3", "-rftc_t_snes_maxit",
+            "3", "-options_left", "0"]
+    assert cli._petsc_arguments(p, args) == args
+    opts = PETSc.Options()
+    opts.insertString(" ".join(args[:6]))
+    try:
+        snes = PETSc.SNES().create(PETSc.COMM_SELF)
+        snes.setOptionsPrefix("rftc_t_")
+        snes.setFromOptions()
+        assert snes.getTolerances()[3] == 7
+        assert cli.unused_petsc_options() == ["-rftc_t_snes_maxit"]
+        snes.destroy()
+    finally:
+        for name in ("rftc_t_snes_max_it", "rftc_t_snes_atol", "rftc_t_snes_maxit"):
+            opts.delValue(name)
+
+
+def test_overwrite_never_clears_the_working_directory(tmp_path, monkeypatch):
+    (tmp_path / "summary.json").write_text("{}")
+    monkeypatch.chdir(tmp_path)
+    assert "working directory" in cli._claim(tmp_path, overwrite=True)
+    assert (tmp_path / "summary.json").exists()
 
 
 # ## The run directory
