@@ -27,7 +27,6 @@
 # its ABAQUS curves).
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import os
@@ -43,6 +42,7 @@ from typing import Callable
 import numpy as np
 from mpi4py import MPI
 
+from rftc_fem import cli
 from rftc_fem.analysis import Measure, amplitude, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
 
@@ -932,23 +932,19 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None) -> dict:
     global QUICK
-    p = argparse.ArgumentParser(description="Regenerate the paper's figures and check its claims",
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("results") / "paper", help="output directory")
-    p.add_argument("--quick", action="store_true", help="every script's --quick run (CI)")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    p = cli.parser("Regenerate the paper's figures and check its claims", "paper",
+                   run_directory=False)
+    p.add_argument("--jobs", type=cli.count, default=os.cpu_count() or 1,
                    help="runs side by side on one machine (under mpirun: one per rank)")
     p.add_argument("--only", nargs="*", default=None,
                    help="only runs whose name starts with one of these (e.g. s61 s72_basic)")
     p.add_argument("--docs", action="store_true",
                    help="also write docs/paper.md (full runs only)")
-    args = p.parse_args(argv)
-    if args.jobs < 1:
-        p.error(f"--jobs must be at least 1, got {args.jobs}")
+    args = cli.parse(p, argv)
     if args.docs and args.quick:
-        p.error("--docs takes the full runs; drop --quick")
+        raise cli.UsageError("--docs takes the full runs; drop --quick")
     QUICK = args.quick
     comm = MPI.COMM_WORLD
     base = args.out.resolve()
@@ -968,7 +964,7 @@ def main(argv: list[str] | None = None) -> int:
             records = [r for f in futures for r in f.result()]
     wall = time.perf_counter() - start
     if comm.rank != 0:
-        return 0
+        return {"status": "completed"}
     done = {r["name"] for r in records if r["status"] == "completed"}
     h = Histories(base, done)
     figures = {f.name: draw(f, h, base) for f in FIGURES}
@@ -989,14 +985,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"paper: {len(records) - len(failed)}/{len(records)} runs completed, "
           f"{len(drawn)}/{len(FIGURES)} figures, {len(CLAIMS) - len(unevaluated)}/{len(CLAIMS)} "
           f"claims evaluated -> {base / 'paper.md'} ({wall:.0f} s)")
+    status = "completed"
     if failed:
-        return 3
-    if args.only is None and (unevaluated or len(drawn) < len(FIGURES)):
-        print(f"paper: not evaluated: {', '.join(unevaluated) or '-'}; figures missing: "
-              f"{', '.join(sorted(set(figures) - set(drawn))) or '-'}", file=sys.stderr)
-        return 1
-    return 0
+        status = f"stopped: {len(failed)} runs failed ({', '.join(r['name'] for r in failed)})"
+    elif args.only is None and (unevaluated or len(drawn) < len(FIGURES)):
+        status = (f"stopped: not evaluated: {', '.join(unevaluated) or '-'}; figures missing: "
+                  f"{', '.join(sorted(set(figures) - set(drawn))) or '-'}")
+    return {"status": status, "runs": len(records), "failed": len(failed),
+            "claims": len(CLAIMS), "unevaluated": unevaluated, "wall_time_s": wall}
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    cli.main(main)

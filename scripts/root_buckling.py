@@ -24,8 +24,6 @@
 # ```
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 from typing import Callable
 
@@ -36,7 +34,7 @@ from dolfinx import fem
 from mpi4py import MPI
 
 from forms.plate import PlateMaterial
-from rftc_fem import compat, io
+from rftc_fem import cli, compat, io
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.newton import NewtonSolver
 from rftc_fem.plate import Plate, rectangle
@@ -85,34 +83,26 @@ def root_clamp() -> list[tuple[Callable, tuple[str, ...]]]:
     return [(lambda x: np.isclose(x[0], 0.0), ("r", "r_x", "r_y", "r_xy"))]
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description="Thermal buckling temperature at the clamped root "
-                                "of the Sec. 6.2 cantilever",
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--nx", type=int, default=8)
-    p.add_argument("--ny", type=int, default=4)
-    p.add_argument("--q-t", type=float, default=1067.0, help="q+ on the upper face (W/m^2)")
-    p.add_argument("--out", type=Path, default=Path("results") / "root_buckling")
-    p.add_argument("--quick", action="store_true", help="4 x 2 mesh")
-    p.add_argument("--no-progress", action="store_true", help="(accepted for the pipeline)")
-    a = p.parse_args(argv)
-    if a.quick:
-        a.nx, a.ny = 4, 2
-    if a.nx < 1 or a.ny < 1:
-        p.error("--nx and --ny must be positive")
-    if not a.q_t > 0:
-        p.error("--q-t must be positive (W/m^2)")
+def from_command_line() -> dict:
+    """Parse the command line (rftc_fem.cli), compute T_cr and write summary.json."""
+    p = cli.parser("Thermal buckling temperature at the clamped root of the Sec. 6.2 "
+                   "cantilever", "root_buckling")
+    p.add_argument("--nx", type=cli.count, default=8, help="elements along the length")
+    p.add_argument("--ny", type=cli.count, default=4, help="elements across the width")
+    p.add_argument("--q-t", type=cli.positive, default=1067.0,
+                   help="q+ on the upper face (W/m^2)")
+    a = cli.parse(p, quick=dict(nx=4, ny=2))
     T_cr, _ = critical_temperature(L, B, a.nx, a.ny, root_clamp())
     rate = a.q_t / (RHO * C * H)                      # dT0/dt with no emission (K/s)
     summary = {"scene": "root_buckling", "status": "completed", "nx": a.nx, "ny": a.ny,
                "T_cr_K": T_cr, "dT0_dt_K_per_s": rate, "t_cr_s": T_cr / rate,
                "membrane_stress_per_K_Pa": E * ALPHA / (1 - NU)}
-    a.out.mkdir(parents=True, exist_ok=True)
-    io.write_summary(a.out / "summary.json", summary)
-    print(f"root buckling ({a.nx}x{a.ny}): T_cr = {T_cr:.4g} K, reached at t = {T_cr / rate:.4g} s "
-          f"(dT0/dt = {rate:.4g} K/s)")
-    return 0
+    io.write_summary(Path(a.out) / "summary.json", summary)
+    if MPI.COMM_WORLD.rank == 0:
+        print(f"root buckling ({a.nx}x{a.ny}): T_cr = {T_cr:.4g} K, reached at t = "
+              f"{T_cr / rate:.4g} s (dT0/dt = {rate:.4g} K/s)")
+    return summary
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    cli.main(from_command_line)
