@@ -103,6 +103,7 @@ class Satellite:
     dofs: int
     probe_names: list
     sample: object
+    shadow: object = None
 
 
 def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: str,
@@ -110,21 +111,26 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
               rho_inf: float = 0.6, temperature_space: str | None = None,
               variant: str = "galerkin", theta: float = 0.5,
               ambient_temperature: float = 0.0, prescribed_motion=None,
-              prefix: str = "rftc_") -> Satellite:
+              hub_mass: float = 2000.0, hub_inertia=(200.0, 200.0, 200.0),
+              shadowing: bool = False, prefix: str = "rftc_") -> Satellite:
     """Table 1 satellite with the array's heat model ``model`` (rftc | rfct | rfc).
 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
-    (Sec. 7.1.3); otherwise the hub floats freely. Probes: P at the array's free corner
+    (Sec. 7.1.3); otherwise the hub floats freely. ``shadowing``: the hub (a 2 m cube) casts
+    its shadow on the array (c_s of Eq. 36, rftc_fem/shadow.py), updated after each accepted
+    step; with the sun's in-plane component toward the hub it covers the root region. Probes: P at the array's free corner
     (P.w in the hub frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular
     velocity about y_c), plus the clamp's constraint residual.
     """
     from .assembly import MonolithicSystem
+    from .shadow import ShadowCaster
     from .integrators import AlphaParameters, GeneralizedAlpha
     from .probes import PlateProbes
     from .simulation import Simulation
     from .thermal import DEFAULT_SPACE, ThermalPlate, coupled_residuals
 
-    parts = hub_and_array(comm, material, length, width, nx, ny)
+    parts = hub_and_array(comm, material, length, width, nx, ny, hub_mass=hub_mass,
+                          hub_inertia=hub_inertia)
     plate, hub = parts.plate, parts.hub
     if prescribed_motion is not None:
         for k in range(6):
@@ -138,8 +144,19 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
     unknowns, residuals = coupled_residuals(plate, thermal, alpha)
     system = MonolithicSystem(unknowns, residuals, [], global_terms=parts.terms)
     integrators = [alpha, hub_alpha] + ([thermal.integrator] if thermal.enabled else [])
-    sim = Simulation(system, integrators, before_step=hub.set_time, prefix=prefix)
+    shadow = None
+    if shadowing and thermal.enabled:
+        half = np.ones(3)                      # the 2 m cube of hub_and_array
+        shadow = ShadowCaster([thermal], boxes=[(hub, -half, half)])
+
+    def after(t: float) -> None:
+        if shadow is not None:
+            shadow.update()  # c_s of the next step from this accepted step (one-step lag)
+
+    sim = Simulation(system, integrators, before_step=hub.set_time, after_step=after,
+                     prefix=prefix)
     hub.set_time(0.0)
+    after(0.0)
     x0 = 0.5 * 2.0
     corner = (length, width)
     X_P = np.array([x0 + length, 0.5 * width, 0.0])  # undeformed P in the hub frame
@@ -160,4 +177,4 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
         temps = [d[n] for n in probes.names if n.split(".")[1] in ("T0", "T1")]
         return [u[2], u[0], u[1], *temps, qd[2], w[1], hub.q[4], res]
 
-    return Satellite(parts, thermal, sim, alpha, system.size, names, sample)
+    return Satellite(parts, thermal, sim, alpha, system.size, names, sample, shadow)

@@ -58,11 +58,21 @@ def from_command_line() -> dict:
     sa.add_arguments(p)
     p.add_argument("--t-b", type=cli.positive, default=200.0, help="end of the maneuver (s)")
     p.add_argument("--omega-s", type=cli.finite, default=np.pi / 50.0, help="omega_s (rad/s)")
-    args = cli.parse(p, quick=dict(t_end=4.0, nx=8, ny=1, write_every=20, t_b=16.0))
+    p.add_argument("--t-s", type=cli.positive, default=None,
+                   help="ramp time t_s of Eq. (54) (s; default t_b/8)")
+
+    def ramps_fit(a) -> None:
+        if a.t_s is not None and not 2 * a.t_s <= a.t_b:
+            raise cli.UsageError(f"argument --t-s: the two ramps of Eq. (54) must fit in "
+                                 f"--t-b ({a.t_b:g} s), got {a.t_s:g} s")
+
+    args = cli.parse(p, quick=dict(t_end=4.0, nx=8, ny=1, write_every=20, t_b=16.0),
+                     check=ramps_fit)
     t_b, w_s = args.t_b, args.omega_s
+    t_s = t_b / 8.0 if args.t_s is None else args.t_s
 
     def motion(t: float):
-        return np.zeros(3), np.array([0.0, maneuver_angle(t, t_b, omega_s=w_s), 0.0])
+        return np.zeros(3), np.array([0.0, maneuver_angle(t, t_b, t_s, omega_s=w_s), 0.0])
 
     out = Path(args.out)
     th = ["P.T1"] if args.model != "rfc" else []
@@ -76,7 +86,7 @@ def from_command_line() -> dict:
     if comm.rank == 0:
         phase_diagram(out, args.model)
         d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
-        ref = np.array([maneuver_rate(t, t_b, omega_s=w_s) for t in d["t"]])
+        ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"]])
         summary["omega_y_max_error"] = float(np.abs(d["hub.wy"] - ref)[1:].max())
         io.write_summary(out / "summary.json", summary)
         print(f"maneuver ({args.model}): {summary['status']}, {summary['steps']} steps, "

@@ -237,14 +237,18 @@ CLAIMS.append(Claim(
 T711 = ("--t-end", "100")
 RUNS["s711_rftc"] = Run("satellite_array", ("--model", "rftc", *T711), cost=6)
 RUNS["s711_rfct"] = Run("satellite_array", ("--model", "rfct", *T711), cost=6)
+RUNS["s711_rftc_hub_shadow"] = Run("satellite_array", ("--model", "rftc", "--shadow", "on", *T711),
+                                   cost=7)
 RUNS["s711_rftc_nx32"] = Run("satellite_array", ("--model", "rftc", "--nx", "32", *T711),
                              ("--nx", "16"), cost=12)
 RUNS["s711_rftc_dt"] = Run("satellite_array", ("--model", "rftc", "--dt", "0.025", *T711),
                            ("--dt", "0.025"), cost=12)
 FIGURES.append(Figure("fig13_rftc_rfct", "Fig. 13: w and T1 at P, RFTC vs RFCT", (
-    ("w at P (m)", (Curve("s711_rftc", "P.w", "RFTC"), Curve("s711_rfct", "P.w", "RFCT", "--"))),
+    ("w at P (m)", (Curve("s711_rftc", "P.w", "RFTC"), Curve("s711_rfct", "P.w", "RFCT", "--"),
+                    Curve("s711_rftc_hub_shadow", "P.w", "RFTC, hub's shadow on the array", ":"))),
     ("T1 at P (K/m)", (Curve("s711_rftc", "P.T1", "RFTC"),
-                       Curve("s711_rfct", "P.T1", "RFCT", "--"))))))
+                       Curve("s711_rfct", "P.T1", "RFCT", "--"),
+                       Curve("s711_rftc_hub_shadow", "P.T1", "RFTC, hub's shadow", ":"))))))
 FIGURES.append(Figure("fig14_hub", "Fig. 14: hub v_z and omega_y, RFTC vs RFCT", (
     ("v_z (m/s)", (Curve("s711_rftc", "hub.vz", "RFTC"), Curve("s711_rfct", "hub.vz", "RFCT", "--"))),
     ("omega_y (rad/s)", (Curve("s711_rftc", "hub.wy", "RFTC"),
@@ -274,6 +278,11 @@ CLAIMS.append(Claim(
     "growth rate of the w_P cycle amplitudes, RFTC, with the spread over a 2x finer mesh and "
     "a 2x smaller step", _growth_with_bars("s711_rftc", "P.w", ("s711_rftc_nx32", "s711_rftc_dt"),
                                            True)))
+CLAIMS.append(Claim(
+    "7.1.1-b'", "Sec. 7.1.1, Fig. 13, Eq. (47) literally", "the same, with the paper's own "
+    "through-thickness model (b1 = 0: T1 algebraic, no lag)",
+    "growth rate of the w_P cycle amplitudes, RFTC, literal Eq. (47)",
+    _growth("s711_rftc_literal", "P.w", True, 5.0)))
 CLAIMS.append(Claim(
     "7.1.1-c", "Sec. 7.1.1, Fig. 13", "(the same for the temperature gradient)",
     "growth rate of the T1_P cycle amplitudes, RFTC",
@@ -352,11 +361,19 @@ CLAIMS.append(Claim(
 # ## Sec. 7.1.3: a maneuvering satellite (Figs. 16-19)
 for _m in ("rftc", "rfct", "rfc"):
     RUNS[f"s713_{_m}"] = Run("maneuver", ("--model", _m), ("--pictures", "2", "4"), cost=18)
+RUNS["s713_rftc_literal"] = Run("maneuver", ("--model", "rftc", "--heat-variant", "literal"),
+                                cost=18)
+RUNS["s713_rftc_hub_shadow"] = Run("maneuver", ("--model", "rftc", "--shadow", "on"), cost=20)
+RUNS["s711_rftc_literal"] = Run("satellite_array", ("--model", "rftc", "--heat-variant",
+                                                    "literal", *T711), cost=6)
 FIGURES.append(Figure("fig16_omega", "Fig. 16: prescribed omega_y (Eq. 54)", (
     ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
 FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
     ("w at P (m)", (Curve("s713_rftc", "P.w", "RFTC"), Curve("s713_rfct", "P.w", "RFCT", "--"),
                     Curve("s713_rfc", "P.w", "RFC", ":"))),
+    ("w at P, variants (m)", (Curve("s713_rftc", "P.w", "RFTC"),
+                              Curve("s713_rftc_literal", "P.w", "RFTC, Eq. 47 literally", "--"),
+                              Curve("s713_rftc_hub_shadow", "P.w", "RFTC, hub's shadow", ":"))),
     ("T1 at P (K/m)", (Curve("s713_rftc", "P.T1", "RFTC"),
                        Curve("s713_rfct", "P.T1", "RFCT", "--"))))))
 FIGURES.append(Figure("fig19_phase", "Fig. 19: phase diagrams of P", (

@@ -38,7 +38,8 @@ from rftc_fem import cli, io
 from rftc_fem.pictures import PlateSampler, render
 from rftc_fem.runner import Plot, SceneOutput, run_scene
 from rftc_fem.spacecraft import satellite
-from rftc_fem.thermal import Sun
+from forms.heat import VARIANTS
+from rftc_fem.thermal import DEFAULT_SPACE, SPACES, Sun
 
 TABLE1 = {"E": 1.93e9, "nu": 0.3, "rho": 36.8, "thickness": 0.01, "alpha": 2.3e-5,
           "damping": 1e-4, "conductivity": 1.5, "specific_heat": 921.0, "S0": 1350.0,
@@ -78,6 +79,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--write-every", type=cli.count, default=10, help="XDMF every N steps")
     p.add_argument("--pictures", type=cli.nonnegative, nargs="*", default=None,
                    help="times (s) of PNG pictures of the deformed system (no value: none)")
+    p.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
+                   help="direction of the rays' in-plane component (deg from +x; 0: the sun "
+                        "stands over the hub side)")
+    p.add_argument("--shadow", choices=("on", "off"), default="off",
+                   help="the hub's shadow on the array (c_s, Eq. 36); with the sun over the hub "
+                        "side it covers the root (x < 1 + 2/tan(a0) m)")
+    p.add_argument("--heat-variant", choices=VARIANTS, default="galerkin",
+                   help="T1 equation: galerkin (z-weighted) or literal (Eq. 47, b1 = 0)")
+    p.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
+    p.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE,
+                   help="space of [T0, T1]")
+    p.add_argument("--hub-mass", type=cli.positive, default=2000.0, help="hub mass (kg)")
+    p.add_argument("--hub-inertia", type=cli.positive, nargs=3, default=[200.0] * 3,
+                   metavar=("JX", "JY", "JZ"), help="hub inertia in its frame (kg m^2)")
 
 
 def materials(args):
@@ -96,9 +111,12 @@ def run(args: argparse.Namespace, out: Path, scene: str = "satellite_array",
     """Build and run one satellite scene; returns the summary."""
     comm = MPI.COMM_WORLD
     plate_mat, heat_mat = materials(args)
-    sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle))
+    sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
     sat = satellite(comm, plate_mat, heat_mat, args.model, sun, args.length, args.width,
-                    args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion)
+                    args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
+                    temperature_space=args.temperature_space, variant=args.heat_variant,
+                    theta=args.theta, hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
+                    shadowing=args.shadow == "on")
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))
 
@@ -110,7 +128,8 @@ def run(args: argparse.Namespace, out: Path, scene: str = "satellite_array",
     output = SceneOutput(
         probe_names=sat.probe_names, sample=sat.sample, plates=[sat.parts.plate],
         picture_times=picture_times, picture=picture,
-        scalars={sat.parts.plate.name: sat.thermal.quantities()},
+        scalars={sat.parts.plate.name: {**sat.thermal.quantities(), **(
+            {"c_s": sat.thermal.shadow} if sat.shadow is not None else {})}},
         plots=plots if plots is not None else [
             Plot("deflection_temperature.png", ["P.w"] + ["P.T1"] * sat.thermal.enabled,
                  f"Satellite and array, {args.model.upper()} (Fig. 13)",
@@ -120,7 +139,9 @@ def run(args: argparse.Namespace, out: Path, scene: str = "satellite_array",
         switches={"model": args.model, "solar_angle_deg": args.solar_angle,
                   "specific_heat": args.specific_heat, "damping": args.damping,
                   "nx": args.nx, "ny": args.ny, "rho_inf": args.rho_inf,
-                  "heat_variant": "galerkin",
+                  "heat_variant": args.heat_variant, "theta": args.theta,
+                  "shadow": args.shadow, "hub_mass": args.hub_mass,
+                  "hub_inertia": list(args.hub_inertia),
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,
                   "sun_direction": sun.direction})
     summary = run_scene(scene, sat.simulation, output, out, args.t_end, args.dt, sat.dofs,

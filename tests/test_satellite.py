@@ -1,6 +1,7 @@
 """The satellite examples of Sec. 7.1: thermally induced vibration, maneuver, MPI agreement."""
 import json
 
+import meshio
 import numpy as np
 import pytest
 
@@ -74,3 +75,23 @@ def test_satellite_serial_and_two_ranks_agree(tmp_path):
         if name in ("P.u", "P.v", "P.w"):  # differences of positions ~9 m (Eq. 53)
             scale = max(scale, 9.0)
         assert np.abs(s[name] - p[name]).max() <= 1e-8 * scale, name
+
+
+# The hub's shadow on the array (--shadow on): rays toward the sun, -s = (-sin a0, 0, cos a0),
+# leave an array point (x, y, 0) and meet the hub's face x = 1 at height (x - 1)/tan(a0): the
+# point is dark while that height is below the hub's top z = 1, i.e. for x < x_s = 1 + tan(a0).
+# c_s of a node is the lit share of its footprint [x - dx/2, x + dx/2] (flat array at t = 0).
+def test_hub_shadow_on_the_array_matches_the_geometry(tmp_path):
+    a0 = 65.0
+    run_script("satellite_array", "--quick", "--no-progress", "--shadow", "on", "--t-end", "0.1",
+               "--dt", "0.05", "--solar-angle", str(a0), "--out", str(tmp_path))
+    with meshio.xdmf.TimeSeriesReader(tmp_path / "fields.xdmf") as reader:
+        points, _ = reader.read_points_cells()
+        t, nodal, _ = reader.read_data(0)
+    assert t == 0.0
+    x_s = 1.0 + np.tan(np.deg2rad(a0))
+    dx = 1.0                                  # quick mesh: 8 cells on 8 m
+    x = points[:, 0]
+    lo, hi = np.maximum(x - 0.5 * dx, 1.0), np.minimum(x + 0.5 * dx, 9.0)
+    lit = np.clip(hi - np.maximum(lo, x_s), 0.0, None) / (hi - lo)
+    assert np.abs(np.ravel(nodal["c_s"]) - lit).max() < 1e-9
