@@ -98,7 +98,8 @@ class Deployment:
         return max(h.max_violation() for h in self.hinges)
 
 
-def _contact(geo: "ArrayGeometry", panels, sat_term, law):
+def _contact(geo: "ArrayGeometry", panels, sat_term, law, band: float,
+             points_per_axis: int = 3):
     """The Sec. 7.2 contact term: panel k+1 (slave) on panel k, panels 1-2 on the satellite."""
     from forms.contact import ContactLaw
     from .contact import Contact, ContactPair, RigidSurface
@@ -106,8 +107,7 @@ def _contact(geo: "ArrayGeometry", panels, sat_term, law):
     a = geo.panel_length
     # near a shared hinge the stowed faces are closer than the thickness (gap s sin(theta0) <
     # h for s < h / sin(theta0)); the hinge hardware keeps them apart there, so the slave's
-    # band x < 1.5 h / sin(theta0) along that hinge takes no part in the contact
-    band = 1.5 * panels[0].material.thickness / np.sin(geo.theta0)
+    # band x < band (default 1.5 h / sin(theta0)) along that hinge takes no part in the contact
     pairs = []
     for k in range(len(panels) - 1):
         # side of the slave relative to the master's stowed normal n = d_k x e_y
@@ -119,7 +119,7 @@ def _contact(geo: "ArrayGeometry", panels, sat_term, law):
                                  exclude=lambda X: X[:, 0] < band))
     surface = RigidSurface.box(sat_term, half_sizes=(1.0, 1.0, 1.0))
     pairs += [ContactPair(p.name, surface.name, law) for p in panels[:2]]
-    return Contact([*panels, surface], pairs)
+    return Contact([*panels, surface], pairs, points_per_axis=points_per_axis)
 
 
 def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rftc", sun=None,
@@ -127,11 +127,18 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
                drive_name: str = "basic", rho_inf: float = 0.6, contact: bool = False,
                shadowing: bool = True, temperature_space: str | None = None,
                satellite_mass: float = 2000.0, satellite_inertia=(200.0, 200.0, 200.0),
-               law=None, prefix: str = "rftc_") -> Deployment:
+               law=None, drive_times: tuple[float, float, float] | None = None,
+               hinge_band: float | None = None, contact_points: int = 3,
+               variant: str = "galerkin", theta: float = 0.5,
+               prefix: str = "rftc_") -> Deployment:
     """Build the Sec. 7.2 scene. ``model``: rftc | rfct | rfc (rfc: no temperatures).
 
     ``contact``: STS between adjacent panels and STRS of panels 1-2 against the satellite
-    (a 2 m box), with ``law`` (default: eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3).
+    (a 2 m box), with ``law`` (default: eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3),
+    ``contact_points``^2 slave points per cell, and the band of width ``hinge_band`` (m,
+    default 1.5 h / sin(theta_0)) along each hinge left out. ``drive_times``: (t1, t2, t3)
+    of Eq. (55) instead of those of ``drive_name``. ``variant``, ``theta``: the heat model's
+    T1 equation and theta-method (rftc_fem/thermal.py).
     """
     from .assembly import MonolithicSystem
     from .integrators import AlphaParameters, GeneralizedAlpha
@@ -167,7 +174,7 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     D0, D1 = geo.stowed_hinge(n), geo.deployed_hinge(n)
     wires = [GuideWire(panels[kB - 1], kB - 1, (a, mid), B0, B1 - B0, name="wire_B"),
              GuideWire(panels[n - 1], n - 1, (a, mid), D0, D1 - D0, name="wire_D")]
-    t1, t2, t3 = DRIVES[drive_name]
+    t1, t2, t3 = DRIVES[drive_name] if drive_times is None else drive_times
     s0 = geo.s0
 
     def d_of_t(t):
@@ -177,7 +184,8 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
                                  (geo.hinge_x, 0.0, 0.0), name="drive_D")
 
     thermals = [ThermalPlate(p, thermal_material, model=model, sun=sun,
-                             space=temperature_space or DEFAULT_SPACE) for p in panels] \
+                             space=temperature_space or DEFAULT_SPACE, variant=variant,
+                             theta=theta) for p in panels] \
         if model != "rfc" else []
     thermal_on = bool(thermals) and thermals[0].enabled
     params = AlphaParameters(rho_inf)
@@ -188,7 +196,9 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     if thermal_on:
         residuals += [th.residual() for th in thermals]
     terms = [sat_term, *hinges, *wires, drv]
-    contact_term = _contact(geo, panels, sat_term, law) if contact else None
+    band = 1.5 * material.thickness / np.sin(geo.theta0) if hinge_band is None else hinge_band
+    contact_term = _contact(geo, panels, sat_term, law, band, contact_points) \
+        if contact else None
     if contact_term is not None:
         terms.append(contact_term)
     system = MonolithicSystem(unknowns, residuals, [], global_terms=terms)
@@ -276,9 +286,14 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     dofs = system.size
     switches = {"model": model, "contact": "on" if contact else "off",
                 "thermal": "on" if thermal_on else "off", "drive": drive_name,
-                "drive_times": DRIVES[drive_name], "s0": s0, "theta0_deg": np.rad2deg(geo.theta0),
+                "drive_times": (t1, t2, t3), "s0": s0, "theta0_deg": np.rad2deg(geo.theta0),
                 "panels": n, "panel_length": a, "width": w, "nx": nx, "ny": ny,
                 "rho_inf": rho_inf, "shadowing": shadow is not None,
-                "sun_direction": None if sun is None else sun.direction}
+                "sun_direction": None if sun is None else sun.direction,
+                "heat_variant": variant, "theta": theta}
+    if contact_term is not None:
+        cl = contact_term.pairs[0].law
+        switches.update({"eps_n": cl.eps_n, "eps_t": cl.eps_t, "mu_s": cl.mu_s, "mu_d": cl.mu_d,
+                         "contact_points": contact_points, "hinge_band": band})
     return Deployment(geo, panels, thermals, sat, terms, hinges, wires, drv, sim, dofs, names,
                       sample, shadow, switches, contact_term)

@@ -44,6 +44,7 @@ from rftc_fem import cli
 from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment
 from rftc_fem.pictures import PlateSampler, render
 from rftc_fem.runner import Plot, SceneOutput, run_scene
+from forms.contact import ContactLaw
 from rftc_fem.thermal import Sun
 
 import satellite_array as sa  # noqa: E402  (scripts/ is on sys.path when run as a script)
@@ -77,13 +78,19 @@ def main(args: argparse.Namespace) -> dict:
     plate_mat, heat_mat = sa.materials(args)
     thermal = args.thermal == "on"
     model = args.model if thermal else "rfc"
-    sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle))
+    sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
     geo = ArrayGeometry(length=args.length, width=args.width, n_panels=4,
                         theta0=np.deg2rad(args.theta0))
+    law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
+                     mu_d=args.mu_s if args.mu_d is None else args.mu_d)
     scene = deployment(comm, plate_mat, heat_mat, model=model, sun=sun, geometry=geo,
                        nx=args.nx, ny=args.ny, drive_name=args.drive, rho_inf=args.rho_inf,
                        contact=args.contact == "on", shadowing=args.shadow == "on",
-                       temperature_space=args.temperature_space)
+                       temperature_space=args.temperature_space, law=law,
+                       drive_times=tuple(args.drive_times) if args.drive_times else None,
+                       hinge_band=args.hinge_band, contact_points=args.contact_points,
+                       variant=args.heat_variant, theta=args.theta,
+                       satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia))
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):
         scalars[p.name].update(th.quantities())
@@ -137,7 +144,7 @@ def from_command_line() -> dict:
                    t_end=200.0, dt=0.05)
     sa.add_arguments(p)
     p.set_defaults(length=5.0, width=1.0, nx=4, ny=2, solar_angle=0.0, write_every=20,
-                   pictures=[30.0, 60.0, 90.0, 120.0, 200.0])  # Fig. 21
+                   pictures=[30.0, 60.0, 90.0, 120.0, 200.0], shadow="on")  # Fig. 21
     p.add_argument("--theta0", type=cli.Number(low=0.0, high=180.0, low_open=True,
                                                high_open=True),
                    default=2.0, help="stowed angle between panels (deg)")
@@ -145,10 +152,31 @@ def from_command_line() -> dict:
     p.add_argument("--thermal", choices=("on", "off"), default="on")
     p.add_argument("--contact", choices=("on", "off"), default="on",
                    help="STS contact between adjacent panels, STRS panels 1-2 vs the satellite")
-    p.add_argument("--shadow", choices=("on", "off"), default="on", help="shadowing c_s")
-    p.add_argument("--temperature-space", choices=("Q1", "Q2", "hermite"), default="Q2")
+    p.add_argument("--drive-times", type=cli.positive, nargs=3, default=None,
+                   metavar=("T1", "T2", "T3"),
+                   help="t1 t2 t3 of Eq. (55) (s, t3 - t2 = t1), instead of --drive's")
+    g = p.add_argument_group("contact (Sec. 3)")
+    g.add_argument("--eps-n", type=cli.positive, default=1e5, help="normal penalty (N/m^3)")
+    g.add_argument("--eps-t", type=cli.positive, default=1e5, help="tangential penalty (N/m^3)")
+    g.add_argument("--mu-s", type=cli.nonnegative, default=0.3, help="static friction coefficient")
+    g.add_argument("--mu-d", type=cli.nonnegative, default=None,
+                   help="dynamic friction coefficient (default: --mu-s)")
+    g.add_argument("--contact-points", type=cli.count, default=3,
+                   help="slave points per cell and direction (Gauss)")
+    g.add_argument("--hinge-band", type=cli.nonnegative, default=None,
+                   help="width (m) along each hinge left out of contact (default 1.5 h/sin(theta0))")
+
+    def drive_ok(a) -> None:
+        if a.drive_times is not None:
+            t1, t2, t3 = a.drive_times
+            if not (t1 <= t2 < t3 and np.isclose(t3 - t2, t1)):
+                raise cli.UsageError(f"argument --drive-times: need t1 <= t2 < t3 and "
+                                     f"t3 - t2 = t1 (Eq. 55), got {t1:g} {t2:g} {t3:g}")
+        if a.mu_d is not None and a.mu_d > a.mu_s:
+            raise cli.UsageError(f"argument --mu-d: {a.mu_d:g} exceeds --mu-s {a.mu_s:g}")
+
     args = cli.parse(p, quick=dict(t_end=1.0, dt=0.1, nx=2, ny=2, write_every=5,
-                                   temperature_space="Q1"))
+                                   temperature_space="Q1"), check=drive_ok)
     s = main(args)
     if MPI.COMM_WORLD.rank == 0:
         print(f"deploy_array ({args.drive}, thermal {args.thermal}, contact {args.contact}): "

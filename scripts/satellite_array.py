@@ -83,8 +83,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="direction of the rays' in-plane component (deg from +x; 0: the sun "
                         "stands over the hub side)")
     p.add_argument("--shadow", choices=("on", "off"), default="off",
-                   help="the hub's shadow on the array (c_s, Eq. 36); with the sun over the hub "
-                        "side it covers the root (x < 1 + 2/tan(a0) m)")
+                   help="shadows of the other bodies on the plates (c_s, Eq. 36); the hub's covers "
+                        "the array's root x < 1 + tan(a0) m when the sun stands over the hub side")
     p.add_argument("--heat-variant", choices=VARIANTS, default="galerkin",
                    help="T1 equation: galerkin (z-weighted) or literal (Eq. 47, b1 = 0)")
     p.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
