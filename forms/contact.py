@@ -47,16 +47,20 @@ class ContactLaw:
 
 
 # -- bicubic Hermite (BFS) basis, complex-safe ------------------------------------------
+# cubic Hermite functions on [0, 1] (value at 0, slope at 0, value at 1, slope at 1) and
+# their first two derivatives as coefficients of 1, t, t^2, t^3: (3, 4, 4)
+_HERMITE = np.array([
+    [[1, 0, -3, 2], [0, 1, -2, 1], [0, 0, 3, -2], [0, 0, -1, 1]],
+    [[0, -6, 6, 0], [1, -4, 3, 0], [0, 6, -6, 0], [0, -2, 3, 0]],
+    [[-6, 12, 0, 0], [-4, 6, 0, 0], [6, -12, 0, 0], [-2, 6, 0, 0]]], dtype=float)
+
+
 def _hermite(t):
     """Cubic Hermite functions on [0, 1] with derivatives 0..2: arrays (3, 4, ...) for
     [value at 0, slope at 0, value at 1, slope at 1]."""
-    one = np.ones_like(t)
-    H = np.stack([
-        np.stack([1 - 3 * t**2 + 2 * t**3, t - 2 * t**2 + t**3, 3 * t**2 - 2 * t**3, -t**2 + t**3]),
-        np.stack([-6 * t + 6 * t**2, 1 - 4 * t + 3 * t**2, 6 * t - 6 * t**2, -2 * t + 3 * t**2]),
-        np.stack([-6 * one + 12 * t, -4 * one + 6 * t, 6 * one - 12 * t, -2 * one + 6 * t]),
-    ])
-    return H
+    t = np.asarray(t)
+    t2 = t * t
+    return np.tensordot(_HERMITE, np.stack([np.ones_like(t), t, t2, t2 * t]), axes=(2, 0))
 
 
 # per basis function 4 v + k (vertex v at (a, b), DOF k: value, d/dxi, d/deta, d2/dxi deta):
@@ -66,14 +70,28 @@ _VB = [0, 0, 1, 1]
 _IXI = np.array([2 * _VA[v] + (k in (1, 3)) for v in range(4) for k in range(4)])
 _IETA = np.array([2 * _VB[v] + (k in (2, 3)) for v in range(4) for k in range(4)])
 # Basix derivative order (0,0) (1,0) (0,1) (2,0) (1,1) (0,2)
-_DERIVS = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
+_DXI = np.array([0, 1, 0, 2, 1, 0])
+_DETA = np.array([0, 0, 1, 0, 1, 2])
 
 
 def bfs_basis(xi, eta):
     """BFS basis (6, ..., 16): values and reference derivatives in Basix order at (xi, eta)."""
-    Hx, He = _hermite(np.asarray(xi)), _hermite(np.asarray(eta))
-    out = [Hx[i][_IXI] * He[j][_IETA] for i, j in _DERIVS]   # each (16, ...)
-    return np.moveaxis(np.stack(out), 1, -1)
+    Hx, He = _hermite(xi), _hermite(eta)
+    out = Hx[_DXI][:, _IXI] * He[_DETA][:, _IETA]               # (6, 16, ...)
+    return np.moveaxis(out, 1, -1)
+
+
+# Hermite -> Bernstein on [0, 1]: control points P0 = p0, P1 = p0 + m0/3, P2 = p1 - m1/3,
+# P3 = p1 from [value at 0, slope at 0, value at 1, slope at 1]
+_H2B = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 1.0 / 3, 0.0, 0.0], [0.0, 0.0, 1.0, -1.0 / 3],
+                 [0.0, 0.0, 1.0, 0.0]])
+_NET = np.einsum("ai,bi->abi", _H2B[:, _IXI], _H2B[:, _IETA]).reshape(16, 16)
+
+
+def control_net(q):
+    """The 16 Bézier control points (..., 16, 3) of BFS patches q (..., 16, 3): each bicubic
+    patch lies in their convex hull, so their bounding box bounds the patch."""
+    return np.einsum("ki,...ic->...kc", _NET, q)
 
 
 def surface(basis, q):

@@ -13,6 +13,7 @@ from typing import Protocol, Sequence
 import numpy as np
 import ufl
 from dolfinx import common, fem
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from . import compat
@@ -130,49 +131,52 @@ class MonolithicSystem:
         # field pattern from one assembly, then the union with the terms' blocks
         compat.assemble_matrix_block(Af, self.J, self.bcs)
         ai, aj, _ = Af.getValuesCSR()
-        r0 = Af.getOwnershipRange()[0]
-        extra_rows, extra_cols = [], []
-        for term in self.terms:
-            for rows, cols in term.pattern():
-                rr, cc = np.meshgrid(np.asarray(rows, np.int64), np.asarray(cols, np.int64),
-                                     indexing="ij")
-                extra_rows.append(rr.ravel())
-                extra_cols.append(cc.ravel())
-        er = np.concatenate(extra_rows) if extra_rows else np.zeros(0, np.int64)
-        ec = np.concatenate(extra_cols) if extra_cols else np.zeros(0, np.int64)
-        # send each extra entry to the rank owning its row
-        ranges = np.array(comm.allgather(r0))
-        owner = np.searchsorted(ranges, er, side="right") - 1
-        owner[er >= self.n_fields_global] = comm.size - 1
-        send = [(er[owner == r], ec[owner == r]) for r in range(comm.size)]
-        recv = comm.alltoall(send)
-        er = np.concatenate([r for r, _ in recv])
-        ec = np.concatenate([c for _, c in recv])
-        rows_cols: dict[int, set] = {}
-        for r, c in zip(er.tolist(), ec.tolist()):
-            rows_cols.setdefault(r, set()).add(c)
-        indptr, indices = [0], []
-        for i in range(n_own):
-            g = r0 + i
-            cols = aj[ai[i]:ai[i + 1]].tolist() if i < len(ai) - 1 else []
-            extra = rows_cols.get(g)
-            if extra:
-                cols = sorted(set(cols) | extra)
-            indices.extend(cols)
-            indptr.append(len(indices))
-        A = PETSc.Mat().createAIJ(((n_own, N), (n_own, N)), comm=comm)
-        A.setPreallocationCSR((np.array(indptr, dtype=PETSc.IntType),
-                               np.array(indices, dtype=PETSc.IntType)))
+        self._field_csr = (np.repeat(np.arange(len(ai) - 1), np.diff(ai)).astype(np.int64),
+                           np.asarray(aj, np.int64))
+        self._r0 = Af.getOwnershipRange()[0]
+        self._ranges = np.array(comm.allgather(self._r0))
+        self._n_own = n_own
+        self.A = PETSc.Mat().createAIJ(((n_own, N), (n_own, N)), comm=comm)
+        self.matrix_builds = 0
+        self._pattern_stale = False
+        self._build_matrix()
         lg = np.concatenate([self._lg, np.arange(self.n_fields_global, N, dtype=np.int64)])
         lgmap = PETSc.LGMap().create(lg.astype(PETSc.IntType), comm=comm)
-        A.setLGMap(lgmap, lgmap)
+        self.A.setLGMap(lgmap, lgmap)
+        self._bf = self.b
+        self.b = self.A.createVecLeft()
+        self.x = self.A.createVecRight()
+        self._field_bc_rows = self._bc_global_rows()
+
+    def request_pattern_update(self) -> None:
+        """A global term's ``pattern()`` changed (contact candidates): the matrix is rebuilt
+        with the new pattern at the next Jacobian assembly (a collective decision)."""
+        self._pattern_stale = True
+
+    def _build_matrix(self) -> None:
+        """(Re-)preallocate the bordered matrix ``self.A`` in place with the field pattern
+        united with the terms' current ``pattern()`` blocks: SNES keeps its handle and the
+        LU redoes its symbolic analysis (the nonzero state changes). Collective."""
+        comm, N = self.comm, self.n_fields_global + self.n_global
+        blocks = [(np.asarray(r, np.int64), np.asarray(c, np.int64))
+                  for term in self.terms for r, c in term.pattern()]
+        er = np.concatenate([np.repeat(r, len(c)) for r, c in blocks] or [np.zeros(0, np.int64)])
+        ec = np.concatenate([np.tile(c, len(r)) for r, c in blocks] or [np.zeros(0, np.int64)])
+        # send each extra entry to the rank owning its row
+        owner = np.searchsorted(self._ranges, er, side="right") - 1
+        owner[er >= self.n_fields_global] = comm.size - 1
+        recv = comm.alltoall([(er[owner == r], ec[owner == r]) for r in range(comm.size)])
+        rows = np.concatenate([self._field_csr[0]] + [r - self._r0 for r, _ in recv])
+        cols = np.concatenate([self._field_csr[1]] + [c for _, c in recv])
+        keys = np.unique(rows * N + cols)
+        indptr = np.zeros(self._n_own + 1, dtype=np.int64)
+        np.cumsum(np.bincount(keys // N, minlength=self._n_own), out=indptr[1:])
+        A = self.A
+        A.setPreallocationCSR((indptr.astype(PETSc.IntType), (keys % N).astype(PETSc.IntType)))
         A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
-        self.A = A
-        self._bf = self.b
-        self.b = A.createVecLeft()
-        self.x = A.createVecRight()
-        self._field_bc_rows = self._bc_global_rows()
+        self.matrix_builds += 1
+        self._pattern_stale = False
 
     def _bc_global_rows(self) -> np.ndarray:
         """Owned global rows of the field Dirichlet DOFs."""
@@ -278,13 +282,15 @@ class MonolithicSystem:
                     compat.assemble_matrix_block(P, self.J, self.bcs)
             else:
                 self.scatter(x)
+                # the terms first: evaluating them may change their pattern (contact)
+                blocks = [b for term in self.terms for b in term.contribute(jacobian=True)[1]]
+                if self.comm.allreduce(self._pattern_stale, op=MPI.LOR):
+                    self._build_matrix()
                 compat.assemble_matrix_block(P, self.J, self.bcs, final=False)
-                for term in self.terms:
-                    _, blocks = term.contribute(jacobian=True)
-                    for rows, cols, vals in blocks:
-                        P.setValues(np.asarray(rows, PETSc.IntType),
-                                    np.asarray(cols, PETSc.IntType),
-                                    np.ascontiguousarray(vals), PETSc.InsertMode.ADD)
+                for rows, cols, vals in blocks:
+                    P.setValues(np.asarray(rows, PETSc.IntType),
+                                np.asarray(cols, PETSc.IntType),
+                                np.ascontiguousarray(vals), PETSc.InsertMode.ADD)
                 P.assemble()
                 P.zeroRows(self._prescribed_rows(), diag=1.0)
             if A is not P:

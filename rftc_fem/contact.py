@@ -34,6 +34,10 @@ log = logging.getLogger(__name__)
 
 _H = 1e-30            # complex step
 _XI_TOL = 1e-8        # a projection is inside a master cell if xi in [-tol, 1 + tol]^2
+_PROJ_TOL = 1e-13     # closest-point Newton: converged when |d xi| < tol
+_PROJ_ITS = 30        # ... or after this many iterations
+_SAFETY = 2.0         # candidate margin: 1.25 offset + this x the last step's motion
+_VALUES = [0, 4, 8, 12]  # the position DOFs among a BFS cell's 16
 
 
 # -- bodies and pairs -----------------------------------------------------------------
@@ -198,9 +202,12 @@ class Contact:
     size = 0
 
     def __init__(self, bodies: Sequence[Plate | RigidSurface], pairs: Sequence[ContactPair],
-                 points_per_axis: int = 3) -> None:
+                 points_per_axis: int = 3, pattern: str = "proximity") -> None:
         if int(points_per_axis) != points_per_axis or points_per_axis < 1:
             raise ValueError(f"points_per_axis must be a positive integer, got {points_per_axis!r}")
+        if pattern not in ("proximity", "dense"):
+            raise ValueError(f"contact pattern must be 'proximity' or 'dense', got {pattern!r}")
+        self.dense = pattern == "dense"
         if not pairs:
             raise ValueError("Contact needs at least one contact pair (a scene without contact "
                              "pairs should not create a Contact term)")
@@ -249,6 +256,7 @@ class Contact:
                 pair = _STSPair(p, slave, _ReplicatedPlate(m, system, fields[p.master]), self)
             else:
                 pair = _STRSPair(p, slave, m, self)
+            pair.commit(pair.configuration())
             pair.committed = pair.evaluate()[0]
             pair.trial = pair.committed
             self._pairs.append(pair)
@@ -281,13 +289,18 @@ class Contact:
 
     # -- integrator protocol ---------------------------------------------------------
     def prepare(self, h: float) -> None:
-        """Nothing to predict: the history is that of the last accepted step."""
+        """A step of size h begins: widen the candidate pairs if h exceeds the last step's
+        (the history is that of the last accepted step)."""
+        for pair in self._pairs:
+            pair.prepare(h)
 
     def update(self) -> None:
-        """Accept the step: commit contact points and tangential tractions."""
+        """Accept the step: commit contact points and tangential tractions (the evaluation of
+        the converged state, cached), and the candidates of the next step."""
         for pair in self._pairs:
             pair.committed = pair.evaluate()[0]
             pair.trial = pair.committed
+            pair.commit(pair.last_configuration)
         self._fill_pressure()
 
     def restore(self) -> None:
@@ -350,6 +363,18 @@ class Contact:
 
 
 # -- pairs -------------------------------------------------------------------------
+@dataclass
+class _Evaluation:
+    """A pair's contact evaluation at one state (``key``: the coordinates and the history it
+    depends on): state, residual rows, and its Jacobian blocks once asked for."""
+
+    key: np.ndarray
+    state: _State
+    res_rows: list
+    jacobian: Callable[[], list] | None = None
+    blocks: list | None = None
+
+
 class _PairBase:
     def __init__(self, pair: ContactPair, slave: _PlateCells, owner: Contact) -> None:
         self.pair, self.slave, self.owner = pair, slave, owner
@@ -370,9 +395,86 @@ class _PairBase:
         self.committed: _State | None = None
         self.trial: _State | None = None
         self.slave_rows = np.unique(slave.gidx) if self.n_cells else np.zeros(0, np.int64)
+        self.h: float | None = None          # size of the step under way
+        self.speed = 0.0                     # relative motion per unit time, last step
+        self.margin = 0.0                    # candidate margin of the step under way
+        self.declared = np.zeros(0, np.int64)  # couplings in the matrix pattern
+        self.last_configuration = None
+        self._committed_configuration = None
+        self._cache: _Evaluation | None = None
 
     def slave_q(self) -> np.ndarray:
         return self.slave.plate.r.x.array.reshape(-1, 3)[self.slave.blocks]   # (c, 16, 3)
+
+    def slave_points(self, qs_c: np.ndarray) -> np.ndarray:
+        """r_S of every slave point (n, 3) from the slave cells' coordinates."""
+        return np.einsum("ni,nic->nc", self.NS, qs_c[self.cell_of])
+
+    def _margin(self, h: float | None) -> float:
+        """Candidate margin of a step of size h: the offset (a point touches at that distance
+        from the master, and stays within it while it penetrates up to twice the offset)
+        with a quarter more, plus the motion expected in the step."""
+        return 1.25 * self.offset + _SAFETY * self.speed * (h or 0.0)
+
+    def prepare(self, h: float) -> None:
+        """A step of size h begins; candidates from the committed state for its margin."""
+        self.h = h
+        if self._committed_configuration is not None and self._margin(h) > self.margin:
+            self._set_candidates(self._margin(h))
+
+    def commit(self, config) -> None:
+        """The accepted configuration: the motion of the last step and the candidates and
+        pattern of the next one (margin for a step as long as the last)."""
+        prev = self._committed_configuration
+        if prev is not None and self.h:
+            self.speed = self._motion(prev, config) / self.h
+        self._committed_configuration = config
+        self._set_candidates(self._margin(self.h))
+
+    def _declare(self, needed: np.ndarray, wide: np.ndarray | None = None) -> None:
+        """Keep the declared couplings a superset of ``needed``. At a commit (``wide``: the
+        couplings within twice the margin) the declaration becomes ``wide`` when it misses
+        one or holds more stale couplings than wide ones (a rebuild of the matrix costs an
+        LU analysis; this hysteresis keeps them rare)."""
+        if self.owner.dense:
+            return
+        missing = not np.all(np.isin(needed, self.declared))
+        if wide is None:
+            if not missing:
+                return
+            self.declared = np.union1d(self.declared, needed)
+        else:
+            wide = np.union1d(wide, needed)
+            if not missing and len(np.setdiff1d(self.declared, wide)) <= len(wide):
+                return
+            self.declared = wide
+        self.owner.system.request_pattern_update()
+
+    def _cached(self, key: np.ndarray) -> _Evaluation | None:
+        c = self._cache
+        if c is not None and c.key.shape == key.shape and np.array_equal(c.key, key,
+                                                                         equal_nan=True):
+            return c
+        return None
+
+    def _history_key(self) -> list:
+        s = self.committed
+        return [] if s is None else [s.loc.ravel(), s.f_t.ravel()]
+
+    def evaluate(self, jacobian: bool = False):
+        """(state, residual rows, Jacobian blocks if ``jacobian``) at the current state; the
+        evaluation is reused while coordinates and history are unchanged (SNES asks for the
+        residual and then the Jacobian at one state, and the step commits the last)."""
+        config = self.configuration()                                  # collective
+        self.last_configuration = config
+        if self.n_points == 0:
+            return self._empty_state(), [], []
+        ev = self._evaluation(config)
+        if not jacobian:
+            return ev.state, ev.res_rows, []
+        if ev.blocks is None:
+            ev.blocks = ev.jacobian() if ev.jacobian is not None else []
+        return ev.state, ev.res_rows, ev.blocks
 
     def _jacobian_blocks(self, res_fun, q_local, rows):
         """Complex-step Jacobian of res_fun over the local coordinates (n, m)."""
@@ -385,7 +487,12 @@ class _PairBase:
 
 
 class _STSPair(_PairBase):
-    """Slave plate Gauss points against the deformed bicubic surface of a master plate."""
+    """Slave plate Gauss points against the deformed bicubic surface of a master plate.
+
+    Candidates: (slave point, master cell) pairs whose cell's control-net box lies within
+    the step's margin of the point in the committed configuration, joined within a step by
+    any pair that comes within the margin; only they are projected, and only their (slave
+    cell, master cell) couplings are in the matrix pattern."""
 
     def __init__(self, pair, slave, master: _ReplicatedPlate, owner) -> None:
         super().__init__(pair, slave, owner)
@@ -394,62 +501,158 @@ class _STSPair(_PairBase):
         hs = slave.plate.material.thickness
         self.offset = 0.5 * (hm + hs)
         self.nsign = pair.side * master.orient
+        self.nc = len(master.gidx)
+        self.cand = np.zeros(0, np.int64)        # sorted keys point * nc + master cell
+        self.cand_xi = np.zeros((0, 2))          # their last projection (warm start)
+        self.cand_version = 0
+
+    def configuration(self):
+        """(slave cells' q (c, 16, 3), all master cells' q (Nc, 16, 3)); collective."""
+        return self.slave_q(), self.master.coordinates()
+
+    def _empty_state(self) -> _State:
+        n = self.n_points
+        return _State(np.full((n, 2), np.nan), np.zeros((n, 3)), np.full(n, np.inf),
+                      np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n, bool))
 
     def pattern(self):
         if not self.n_cells:
             return []
-        return [(self.slave_rows, self.master.all_rows), (self.master.all_rows, self.slave_rows)]
+        m = self.master
+        if self.owner.dense:
+            return [(self.slave_rows, m.all_rows), (m.all_rows, self.slave_rows)]
+        out = []
+        sc, mc = self.declared // self.nc, self.declared % self.nc
+        for c in np.unique(sc):
+            rows_m = np.unique(m.gidx[mc[sc == c]])
+            out += [(self.slave.gidx[c], rows_m), (rows_m, self.slave.gidx[c])]
+        return out
+
+    @staticmethod
+    def _motion(prev, config) -> float:
+        """Largest slave + largest master nodal displacement between two configurations."""
+        d = [np.abs(a[:, _VALUES] - b[:, _VALUES]).max() if a.size else 0.0
+             for a, b in zip(prev, config)]
+        return float(d[0] + d[1])
+
+    def _near(self, r_s: np.ndarray, qm_all: np.ndarray, margin: float) -> np.ndarray:
+        """Keys of the (point, master cell) pairs whose control-net box (which contains the
+        patch) lies within ``margin`` of the point: every pair closer than that."""
+        net = law_forms.control_net(qm_all)                            # (Nc, 16, 3)
+        lo, hi = net.min(axis=1), net.max(axis=1)
+        d = np.maximum(np.maximum(lo[None] - r_s[:, None], r_s[:, None] - hi[None]), 0.0)
+        ip, ic = np.nonzero(np.einsum("pck,pck->pc", d, d) <= margin**2)
+        return ip * self.nc + ic
+
+    def _set_candidates(self, margin: float) -> None:
+        qs_c, qm_all = self._committed_configuration
+        r_s = self.slave_points(qs_c)
+        keys = self._near(r_s, qm_all, margin)
+        self._replace_candidates(keys)
+        self.margin = margin
+        cells = self.slave_cell_pairs
+        self._declare(cells(keys), cells(self._near(r_s, qm_all, 2.0 * margin)))
+
+    def slave_cell_pairs(self, keys: np.ndarray) -> np.ndarray:
+        """(slave cell, master cell) keys of (point, master cell) keys."""
+        return np.unique(self.cell_of[keys // self.nc] * self.nc + keys % self.nc)
+
+    def _replace_candidates(self, keys: np.ndarray) -> None:
+        """New candidate keys (sorted); the projections of kept ones stay as warm starts."""
+        xi = np.full((len(keys), 2), np.nan)
+        pos = np.searchsorted(self.cand, keys)
+        old = pos < len(self.cand)
+        old[old] = self.cand[pos[old]] == keys[old]
+        xi[old] = self.cand_xi[pos[old]]
+        self.cand, self.cand_xi = keys, xi
+        self.cand_version += 1
+
+    def _grow(self, r_s: np.ndarray, qm_all: np.ndarray) -> None:
+        """Pairs that came within the margin during the step join the candidates (the motion
+        exceeded the estimate): their points get the history the search at the start of the
+        step would have given them, and the pattern grows."""
+        new = np.setdiff1d(self._near(r_s, qm_all, self.margin), self.cand, assume_unique=True)
+        if not len(new):
+            return
+        keys = np.union1d(self.cand, new)
+        s = self.committed
+        if s is not None:
+            pts = np.unique(new // self.nc)
+            pts = pts[~np.all(np.isfinite(s.loc[pts]), axis=1)]
+            sel = keys[np.isin(keys // self.nc, pts)]
+            qs_c, qm_c = self._committed_configuration
+            cell, xi, _ = self._closest(self.slave_points(qs_c), qm_c, sel,
+                                        np.full((len(sel), 2), 0.5))
+            got = np.nonzero(cell >= 0)[0]
+            s.loc[got] = self.master.X0[cell[got]] + xi[got] @ self.master.J.T
+        self._replace_candidates(keys)
+        self._declare(self.slave_cell_pairs(keys))
 
     # closest point projection, batched, complex-safe
+    @staticmethod
+    def _projection_step(r_s, qm, xi):
+        B = law_forms.bfs_basis(xi[..., 0], xi[..., 1])
+        r, rx, ry, rxx, rxy, ryy = law_forms.surface(B, qm)
+        d = r_s - r
+        F0, F1 = law_forms.dot(d, rx), law_forms.dot(d, ry)
+        K00 = -law_forms.dot(rx, rx) + law_forms.dot(d, rxx)
+        K01 = -law_forms.dot(rx, ry) + law_forms.dot(d, rxy)
+        K11 = -law_forms.dot(ry, ry) + law_forms.dot(d, ryy)
+        det = K00 * K11 - K01 * K01
+        return np.stack([-(K11 * F0 - K01 * F1) / det, -(-K01 * F0 + K00 * F1) / det], -1)
+
     def _project(self, r_s, qm, xi, iterations):
+        """Newton on (xi, eta) of the closest point. Real: each projection until its step
+        is below _PROJ_TOL; complex (the Jacobian's derivative): ``iterations`` steps."""
+        if np.iscomplexobj(xi) or np.iscomplexobj(qm):
+            for _ in range(iterations):
+                xi = xi + self._projection_step(r_s, qm, xi)
+            return xi
+        xi = xi.copy()
+        todo = np.arange(len(xi))
         for _ in range(iterations):
-            B = law_forms.bfs_basis(xi[..., 0], xi[..., 1])
-            S = law_forms.surface(B, qm)
-            r, rx, ry, rxx, rxy, ryy = S
-            d = r_s - r
-            F0, F1 = law_forms.dot(d, rx), law_forms.dot(d, ry)
-            K00 = -law_forms.dot(rx, rx) + law_forms.dot(d, rxx)
-            K01 = -law_forms.dot(rx, ry) + law_forms.dot(d, rxy)
-            K11 = -law_forms.dot(ry, ry) + law_forms.dot(d, ryy)
-            det = K00 * K11 - K01 * K01
-            dxi = np.stack([-(K11 * F0 - K01 * F1) / det, -(-K01 * F0 + K00 * F1) / det], -1)
-            xi = xi + dxi
-            if not np.iscomplexobj(xi) and (len(xi) == 0 or np.abs(dxi).max() < 1e-13):
+            if not len(todo):
                 break
+            dxi = self._projection_step(r_s[todo], qm[todo], xi[todo])
+            xi[todo] += dxi
+            step = np.abs(dxi).max(axis=1)
+            todo = todo[np.isfinite(step) & (step >= _PROJ_TOL)]
         return xi
 
-    def _search(self, r_s, qm_all, loc_a):
-        """Master cell and (xi, eta) of each slave point's closest point (-1: none)."""
+    def _closest(self, r_s, qm_all, keys, xi0):
+        """Master cell and (xi, eta) of each point's closest point among the pairs ``keys``
+        (-1: none inside its cell), and every pair's projection."""
         n = len(r_s)
         cell = np.full(n, -1)
         xi_best = np.full((n, 2), 0.5)
-        if n == 0 or len(qm_all) == 0:
-            return cell, xi_best
-        verts = qm_all[:, [0, 4, 8, 12], :]                                  # (Nc, 4, 3)
-        lo, hi = verts.min(axis=1), verts.max(axis=1)
-        diam = np.linalg.norm(hi - lo, axis=1)
-        margin = (self.offset + 0.25 * diam)[:, None]
-        cand = np.all((r_s[:, None, :] >= lo[None] - margin[None]) &
-                      (r_s[:, None, :] <= hi[None] + margin[None]), axis=2)   # (n, Nc)
-        ip, ic = np.nonzero(cand)
-        if len(ip) == 0:
-            return cell, xi_best
-        m = self.master
-        xi0 = np.full((len(ip), 2), 0.5)
-        has = np.all(np.isfinite(loc_a[ip]), axis=1)
-        guess = np.einsum("ij,nj->ni", m.Jinv, loc_a[ip] - m.X0[ic])
-        xi0[has] = np.clip(guess[has], 0.0, 1.0)
-        xi = self._project(r_s[ip], qm_all[ic], xi0, 30)
+        if not len(keys):
+            return cell, xi_best, np.zeros((0, 2))
+        ip, ic = keys // self.nc, keys % self.nc
+        xi = self._project(r_s[ip], qm_all[ic], xi0, _PROJ_ITS)
         inside = np.all((xi >= -_XI_TOL) & (xi <= 1 + _XI_TOL) & np.isfinite(xi), axis=1)
         r = law_forms.surface(law_forms.bfs_basis(xi[:, 0], xi[:, 1])[:1], qm_all[ic])[0]
         dist = np.where(inside, np.linalg.norm(r_s[ip] - r, axis=1), np.inf)
-        best = np.full(n, np.inf)
-        for k in np.argsort(-dist):          # smallest distance written last
-            if np.isfinite(dist[k]) and dist[k] <= best[ip[k]]:
-                best[ip[k]] = dist[k]
-                cell[ip[k]] = ic[k]
-                xi_best[ip[k]] = xi[k]
-        return cell, xi_best
+        order = np.lexsort((dist, ip))                  # by point, then distance
+        first = order[np.r_[True, ip[order][1:] != ip[order][:-1]]]
+        first = first[np.isfinite(dist[first])]
+        cell[ip[first]] = ic[first]
+        xi_best[ip[first]] = xi[first]
+        return cell, xi_best, xi
+
+    def _search(self, r_s, qm_all, loc_a):
+        """Closest points over the candidates, warm-started from their last projection (or
+        from the previous contact point, or the cell centre)."""
+        xi0 = self.cand_xi.copy()
+        cold = ~np.all(np.isfinite(xi0) & (np.abs(xi0 - 0.5) <= 1.5), axis=1)
+        if cold.any():
+            ip, ic = self.cand[cold] // self.nc, self.cand[cold] % self.nc
+            guess = np.full((len(ip), 2), 0.5)
+            has = np.all(np.isfinite(loc_a[ip]), axis=1)
+            g = np.einsum("ij,nj->ni", self.master.Jinv, loc_a[ip] - self.master.X0[ic])
+            guess[has] = np.clip(g[has], 0.0, 1.0)
+            xi0[cold] = guess
+        cell, xi, self.cand_xi = self._closest(r_s, qm_all, self.cand, xi0)
+        return cell, xi
 
     def _residual(self, NS, qs, qm, xi, xi_a, has_a, f_ta, w):
         """Residual (..., n, 96) of contact points and their state; complex-safe."""
@@ -473,24 +676,28 @@ class _STSPair(_PairBase):
                               res_m.reshape(res_m.shape[:-2] + (48,))], axis=-1)
         return res, g_n, f_t, f, active, slipping
 
-    def evaluate(self, jacobian: bool = False):
+    def _key(self, config) -> np.ndarray:
+        return np.concatenate([config[0].ravel(), config[1].ravel(), *self._history_key(),
+                               [self.cand_version]])
+
+    def _evaluation(self, config) -> _Evaluation:
+        hit = self._cached(self._key(config))
+        if hit is not None:
+            return hit
+        qs_c, qm_all = config
+        r_s = self.slave_points(qs_c)
+        self._grow(r_s, qm_all)
         m = self.master
-        qm_all = m.coordinates()                                           # collective
-        qs_c = self.slave_q()
-        n = self.n_points
-        state = _State(np.full((n, 2), np.nan), np.zeros((n, 3)), np.full(n, np.inf),
-                       np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n, bool))
-        if n == 0:
-            return state, [], []
+        state = self._empty_state()
+        ev = self._cache = _Evaluation(self._key(config), state, [])
         qs = qs_c[self.cell_of]
-        r_s = np.einsum("ni,nic->nc", self.NS, qs)
         loc_a = self.committed.loc if self.committed is not None else state.loc
         fta_all = self.committed.f_t if self.committed is not None else state.f_t
         cell, xi = self._search(r_s, qm_all, loc_a)
         found = np.nonzero(cell >= 0)[0]
         state.loc[found] = m.X0[cell[found]] + xi[found] @ m.J.T
         if len(found) == 0:
-            return state, [], []
+            return ev
         c = cell[found]
         xi_a = np.einsum("ij,nj->ni", m.Jinv, loc_a[found] - m.X0[c])
         has_a = np.all(np.isfinite(xi_a), axis=1)
@@ -502,12 +709,10 @@ class _STSPair(_PairBase):
         state.active[found], state.slipping[found] = active, slipping
         act = np.nonzero(active)[0]
         if len(act) == 0:
-            return state, [], []
+            return ev
         pts = found[act]
         rows = np.concatenate([self.slave.gidx[self.cell_of[pts]], m.gidx[c[act]]], axis=1)
-        res_rows = [(rows.ravel(), res[act].ravel())]
-        if not jacobian:
-            return state, res_rows, []
+        ev.res_rows = [(rows.ravel(), res[act].ravel())]
         q_local = np.concatenate([qs[pts].reshape(-1, 48), qm_all[c[act]].reshape(-1, 48)], 1)
         NS, xi_p, xi_ap, hap, fta, w = (a[act] for a in (args[0], args[3], xi_a, has_a,
                                                          args[6], args[7]))
@@ -517,11 +722,14 @@ class _STSPair(_PairBase):
                                   qc[..., 48:].reshape(qc.shape[:-1] + (16, 3)),
                                   xi_p, xi_ap, hap, fta, w)[0]
 
-        return state, res_rows, self._jacobian_blocks(fun, q_local, rows)
+        ev.jacobian = lambda: self._jacobian_blocks(fun, q_local, rows)
+        return ev
 
 
 class _STRSPair(_PairBase):
-    """Slave plate Gauss points against the planar faces of a rigid body."""
+    """Slave plate Gauss points against the planar faces of a rigid body. Every point is
+    evaluated (a face test is cheap); the matrix pattern couples the body with the slave
+    cells that have a point within the step's margin of the surface."""
 
     def __init__(self, pair, slave, master: RigidSurface, owner) -> None:
         super().__init__(pair, slave, owner)
@@ -533,11 +741,49 @@ class _STRSPair(_PairBase):
         self.ft = np.array([[x.t1, x.t2] for x in f])
         self.fh = np.array([x.half for x in f])
 
+    def configuration(self):
+        """(slave cells' q (c, 16, 3), the body's coordinates (6,))."""
+        return self.slave_q(), self.master.term.body.q.copy()
+
+    def _empty_state(self) -> _State:
+        n = self.n_points
+        return _State(np.full((n, 3), np.nan), np.zeros((n, 3)), np.full(n, np.inf),
+                      np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n, bool))
+
     def pattern(self):
         b = self.master.term.rows
         if not self.n_cells:
             return []
-        return [(self.slave_rows, b), (b, self.slave_rows), (b, b)]
+        if self.owner.dense:
+            return [(self.slave_rows, b), (b, self.slave_rows), (b, b)]
+        if not len(self.declared):
+            return []
+        rows = np.unique(self.slave.gidx[self.declared])
+        return [(rows, b), (b, rows), (b, b)]
+
+    def _body_points(self, config) -> np.ndarray:
+        """rho' = A^T (r_S - r_c) of every slave point (n, 3), body frame."""
+        qs_c, q_c = config
+        A = self.master.term.body.rotation(q_c)
+        return (self.slave_points(qs_c) - q_c[:3]) @ A
+
+    def _motion(self, prev, config) -> float:
+        """Largest motion of a slave point relative to the body."""
+        if not self.n_points:
+            return 0.0
+        return float(np.linalg.norm(self._body_points(config) - self._body_points(prev),
+                                    axis=1).max())
+
+    def _near_cells(self, rho: np.ndarray, margin: float) -> np.ndarray:
+        face, d = self._select_faces(rho)
+        return np.unique(self.cell_of[(face >= 0) & (d <= margin)])
+
+    def _set_candidates(self, margin: float) -> None:
+        self.margin = margin
+        if not self.n_points:
+            return
+        rho = self._body_points(self._committed_configuration)
+        self._declare(self._near_cells(rho, margin), self._near_cells(rho, 2.0 * margin))
 
     def _frames(self, qc):
         """A (D, 3, 3) and dA (D, 3, 3, 3) for coordinate sets qc (D, 6); complex-safe."""
@@ -571,29 +817,37 @@ class _STRSPair(_PairBase):
 
     def _select_faces(self, rho):
         """Per point the face it is closest to / least inside (max signed distance among
-        faces whose extents contain its projection); -1 if none."""
+        faces whose extents contain its projection; -1 if none) and that distance."""
         d = np.einsum("nfk,fk->nf", rho[:, None, :] - self.fp[None], self.fn)
         u = np.einsum("nfk,fjk->nfj", rho[:, None, :] - self.fp[None], self.ft)
         inside = np.all(np.abs(u) <= self.fh[None] + self.offset, axis=2)
         d = np.where(inside, d, -np.inf)
         face = np.argmax(d, axis=1)
-        return np.where(np.isfinite(d[np.arange(len(d)), face]), face, -1)
+        best = d[np.arange(len(d)), face]
+        return np.where(np.isfinite(best), face, -1), best
 
-    def evaluate(self, jacobian: bool = False):
+    def _evaluation(self, config) -> _Evaluation:
+        key = np.concatenate([config[0].ravel(), config[1], *self._history_key()])
+        hit = self._cached(key)
+        if hit is not None:
+            return hit
+        qs_c, q_c = config
+        rho_all = self._body_points(config)
+        face, dist = self._select_faces(rho_all)
+        near = (face >= 0) & (dist <= self.margin)
+        self._declare(np.unique(self.cell_of[near]))
         term = self.master.term
-        q_c = term.body.q.copy()
-        n = self.n_points
-        state = _State(np.full((n, 3), np.nan), np.zeros((n, 3)), np.full(n, np.inf),
-                       np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n, bool))
-        if n == 0:
-            return state, [], []
-        qs = self.slave_q()[self.cell_of]
-        r_s = np.einsum("ni,nic->nc", self.NS, qs)
-        A = term.body.rotation()
-        face = self._select_faces((r_s - q_c[:3]) @ A)
-        found = np.nonzero(face >= 0)[0]
+        state = self._empty_state()
+        ev = self._cache = _Evaluation(key, state, [])
+        # beyond the margin a point is inactive: its projection and gap in closed form
+        far = np.nonzero((face >= 0) & ~near)[0]
+        nf = self.fn[face[far]]
+        state.g_n[far] = dist[far] - self.offset
+        state.loc[far] = rho_all[far] - dist[far, None] * nf
+        found = np.nonzero(near)[0]
         if len(found) == 0:
-            return state, [], []
+            return ev
+        qs = qs_c[self.cell_of]
         loc_a = self.committed.loc if self.committed is not None else state.loc
         fta_all = self.committed.f_t if self.committed is not None else state.f_t
         rho_a = loc_a[found]
@@ -606,24 +860,26 @@ class _STRSPair(_PairBase):
         state.active[found], state.slipping[found] = active[0], slipping[0]
         act = np.nonzero(active[0])[0]
         if len(act) == 0:
-            return state, [], []
+            return ev
         pts = found[act]
         b = term.rows
         rows = np.concatenate([self.slave.gidx[self.cell_of[pts]],
                                np.broadcast_to(b, (len(pts), 6))], axis=1)
-        res_rows = [(rows.ravel(), res[0][act].ravel())]
-        if not jacobian:
-            return state, res_rows, []
+        ev.res_rows = [(rows.ravel(), res[0][act].ravel())]
         NS, fc, ra, ha, fta, w = (a[act] for a in (args[0], args[3], rho_a, has_a, args[6],
                                                    args[7]))
         qsa = qs[pts].reshape(-1, 48)
-        n_act = len(pts)
-        # 48 slave directions (A real) + 6 rigid directions, each over all points
-        D = 54
-        qs_d = np.broadcast_to(qsa.astype(complex), (D, n_act, 48)).copy()
-        qs_d[np.arange(48), :, np.arange(48)] += 1j * _H
-        qc_d = np.broadcast_to(q_c.astype(complex), (D, 6)).copy()
-        qc_d[48 + np.arange(6), np.arange(6)] += 1j * _H
-        R = self._residual(NS, qs_d.reshape(D, n_act, 16, 3), qc_d, fc, ra, ha, fta, w)[0]
-        Jm = np.moveaxis(R.imag / _H, 0, -1)                              # (n, 54, 54)
-        return state, res_rows, [(rows[k], rows[k], Jm[k]) for k in range(n_act)]
+
+        def blocks():
+            # 48 slave directions (A real) + 6 rigid directions, each over all points
+            n_act, D = len(pts), 54
+            qs_d = np.broadcast_to(qsa.astype(complex), (D, n_act, 48)).copy()
+            qs_d[np.arange(48), :, np.arange(48)] += 1j * _H
+            qc_d = np.broadcast_to(q_c.astype(complex), (D, 6)).copy()
+            qc_d[48 + np.arange(6), np.arange(6)] += 1j * _H
+            R = self._residual(NS, qs_d.reshape(D, n_act, 16, 3), qc_d, fc, ra, ha, fta, w)[0]
+            Jm = np.moveaxis(R.imag / _H, 0, -1)                          # (n, 54, 54)
+            return [(rows[k], rows[k], Jm[k]) for k in range(n_act)]
+
+        ev.jacobian = blocks
+        return ev

@@ -134,16 +134,17 @@ def incline(tan_theta: float, mu_s: float, mu_d: float | None = None, t_end: flo
 
 
 def drop(t_end: float = 0.05, dt: float = 5e-4, nx: int = 2, v0: float = 0.1,
-         gap0: float = 1e-3):
+         gap0: float = 1e-3, pattern: str = "proximity"):
     """A plate moving down at v0 onto an equal plate at rest, frictionless, rho_inf = 1,
-    no gravity. Returns the history dict."""
+    no gravity, ``pattern`` of the contact matrix. Returns the history dict (with the
+    system and the contact term under "system", "contact")."""
     comm = MPI.COMM_WORLD
     h = MAT.thickness
     lower = Plate(rectangle(comm, SIDE, SIDE, nx, nx), MAT, name="lower")
     upper = Plate(rectangle(comm, SIDE, SIDE, nx, nx), MAT, name="upper",
                   initial=lambda X: ufl.as_vector([X[0], X[1], h + gap0]))
     law = ContactLaw(EPS, EPS, 0.0)
-    contact = Contact([lower, upper], [ContactPair("upper", "lower", law)])
+    contact = Contact([lower, upper], [ContactPair("upper", "lower", law)], pattern=pattern)
     params = AlphaParameters(1.0)
     al, au = GeneralizedAlpha(lower.r, params), GeneralizedAlpha(upper.r, params)
     au.set_initial(velocity=set_velocity(upper, (0.0, 0.0, -v0)))
@@ -170,6 +171,7 @@ def drop(t_end: float = 0.05, dt: float = 5e-4, nx: int = 2, v0: float = 0.1,
     hist = {k: np.array(v) for k, v in hist.items()}
     hist["status"] = stats.status
     hist["mass"] = mass
+    hist["system"], hist["contact"] = system, contact
     return hist
 
 

@@ -11,7 +11,7 @@ import ufl
 from mpi4py import MPI
 
 import contact_case as cc
-from forms.contact import ContactLaw, bfs_basis
+from forms.contact import ContactLaw, bfs_basis, control_net
 from forms.plate import gravity_work
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
@@ -118,6 +118,140 @@ def test_jacobian_matches_finite_differences_sts():
     s = p.evaluate()[0]
     assert s.active.sum() > 0 and s.slipping.sum() > 0
     assert _fd_check(system) < 1e-6
+
+
+def _contact_only(contact, system):
+    """Dense contact residual (n) and Jacobian (n, n) from the term's rows and blocks."""
+    n = system.size
+    r, J = np.zeros(n), np.zeros((n, n))
+    rows, _ = contact.contribute(jacobian=False)
+    for idx, vals in rows:
+        np.add.at(r, idx, vals)
+    for ri, ci, vals in contact.contribute(jacobian=True)[1]:
+        J[np.ix_(ri, ci)] += vals
+    return r, J
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="dense comparison in serial")
+def test_contact_jacobian_matches_finite_differences_of_contact_residual():
+    """The contact term alone: its complex-step blocks against central differences of its
+    residual rows (curved, sliding STS pair over 2x2 master cells; 60 coupled columns); the
+    Jacobian reuses the residual's evaluation at the same state, a new state is evaluated
+    anew."""
+    h = MAT.thickness
+    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="lower",
+                  initial=lambda X: ufl.as_vector([X[0], X[1], 0.05 * X[0] * X[1]]))
+    upper = Plate(rectangle(MPI.COMM_WORLD, 0.4, 0.4, 2, 2, origin=(0.05, 0.05)), MAT,
+                  name="upper", initial=lambda X: ufl.as_vector(
+                      [X[0] + 0.01 * X[1], X[1], 0.5 * h + 0.04 * X[0] * X[1] + 0.02 * X[0]**2]))
+    contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(1e7, 1e7, 0.3))])
+    system = MonolithicSystem([lower.r, upper.r], [lower.elastic_residual(),
+                                                   upper.elastic_residual()], [],
+                              global_terms=[contact])
+    p = contact._pairs[0]
+    p.committed.f_t[:] = np.linspace(0.0, 4e4, p.n_points)[:, None] * [1.0, 0.5, 0.0]
+    p.committed.loc[:] -= 2e-3
+    x = system.x.duplicate()
+    system.gather(x)
+    x0 = x.getArray().copy()
+    r0, J = _contact_only(contact, system)
+    s = p.trial
+    assert s.active.sum() > 0 and s.slipping.sum() > 0
+    assert contact.contribute(jacobian=True)[1] and p.trial is s      # the same evaluation
+    step, Jfd = 1e-7, np.zeros_like(J)
+    cols = np.random.default_rng(0).choice(np.nonzero(np.abs(J).max(axis=0))[0], 60,
+                                           replace=False)
+    for j in cols:
+        for sign in (1.0, -1.0):
+            arr = x0.copy()
+            arr[j] += sign * step
+            x.setArray(arr)
+            system.scatter(x)
+            Jfd[:, j] += sign * _contact_only(contact, system)[0] / (2 * step)
+    x.setArray(x0)
+    system.scatter(x)
+    # evaluated anew (a stale evaluation would be off by ~ J * step)
+    assert np.abs(_contact_only(contact, system)[0] - r0).max() < 1e-12 * np.abs(r0).max()
+    assert np.abs(J[:, cols] - Jfd[:, cols]).max() < 1e-6 * np.abs(J).max()
+
+
+def _csr(A):
+    """(set of stored (row, col), dense values) of a serial PETSc matrix."""
+    ai, aj, av = A.getValuesCSR()
+    rows = np.repeat(np.arange(len(ai) - 1), np.diff(ai))
+    D = np.zeros(A.getSize())
+    D[rows, aj] = av
+    return set(zip(rows.tolist(), aj.tolist())), D
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="dense comparison in serial")
+def test_sparse_pattern_holds_every_nonzero_of_the_dense_pattern():
+    """A plate dropped at 0.5 m/s (4 mm a step) onto a plate from 5 mm between mid-surfaces,
+    beyond the first step's candidate margin (2.5 mm): contact becomes active within the
+    first step, so the pattern grows during its Newton iterations, and the run equals the
+    dense-pattern run (every slave row coupled with every master row): same histories, and
+    at the end the same Jacobian entry by entry with no non-zero outside the sparse pattern,
+    which stores fewer entries."""
+    kw = dict(t_end=0.024, dt=8e-3, v0=0.5, gap0=3e-3)
+    sparse, dense = cc.drop(**kw), cc.drop(**kw, pattern="dense")
+    assert sparse["status"] == dense["status"] == "completed"
+    assert sparse["active"][0] > 0
+    for key in ("v_upper", "v_lower", "min_gap"):
+        assert np.allclose(sparse[key], dense[key], rtol=1e-12, atol=1e-15), key
+    systems = [sparse["system"], dense["system"]]
+    assert systems[0].matrix_builds > 1 and systems[1].matrix_builds == 1
+    x = systems[0].x.duplicate()
+    for sysm in systems:
+        sysm.gather(x)
+        sysm.residual(None, x, sysm.b.duplicate())
+        sysm.jacobian(None, x, sysm.A, sysm.A)
+    (pat_s, Js), (pat_d, Jd) = _csr(systems[0].A), _csr(systems[1].A)
+    assert len(pat_s) < len(pat_d)
+    nz = np.nonzero(Jd)
+    assert set(zip(nz[0].tolist(), nz[1].tolist())) <= pat_s
+    assert np.abs(Js - Jd).max() <= 1e-14 * np.abs(Jd).max()
+    assert sparse["contact"].summary()["active"] > 0
+
+
+def test_candidates_found_within_a_step_get_the_history_of_its_start():
+    """Two flat plates 3 mm apart (5 mm between mid-surfaces, beyond the 2.5 mm candidate
+    margin of the first step): no candidates at the start. Moved into contact by hand, the
+    slave points join the candidates and get as previous contact point their projection at
+    the start -- the material point (X, Y) right below them."""
+    h = MAT.thickness
+    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="lower")
+    upper = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="upper",
+                  initial=lambda X: ufl.as_vector([X[0], X[1], h + 3e-3]))
+    contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(EPS, EPS, 0.3))])
+    MonolithicSystem([lower.r, upper.r], [lower.elastic_residual(), upper.elastic_residual()],
+                     [], global_terms=[contact])
+    p = contact._pairs[0]
+    assert len(p.cand) == 0 and not np.isfinite(p.committed.loc).any()
+    r = upper.r.x.array.reshape(-1, 3)
+    r[p.slave.blocks[:, [0, 4, 8, 12]], 2] -= 3.5e-3          # positions only: 0.5 mm deep
+    upper.r.x.scatter_forward()
+    contact.contribute(jacobian=False)
+    assert p.trial.active.all()
+    X = p.slave.X0[p.cell_of] + contact.quad_points[p.gauss_of] @ p.slave.J.T
+    assert np.abs(p.committed.loc - X).max() < 1e-12
+    assert np.allclose(-p.trial.g_n, 0.5e-3, rtol=1e-9)
+
+
+def test_control_net_bounds_the_patch():
+    """The Bézier net of a BFS patch evaluates, with Bernstein polynomials, to the same
+    surface as the Hermite basis, and its box contains the patch."""
+    from math import comb
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(4, 16, 3))
+    net = control_net(q).reshape(4, 4, 4, 3)
+    t = rng.random((50, 2))
+    bern = [np.array([[comb(3, j) * x**j * (1 - x)**(3 - j) for j in range(4)] for x in t[:, k]])
+            for k in range(2)]
+    r_bern = np.einsum("pa,pb,nabc->npc", bern[0], bern[1], net)
+    r_herm = np.einsum("pi,nic->npc", bfs_basis(t[:, 0], t[:, 1])[0], q)
+    assert np.abs(r_bern - r_herm).max() < 1e-12
+    lo, hi = net.min(axis=(1, 2)), net.max(axis=(1, 2))
+    assert np.all((r_herm >= lo[:, None] - 1e-12) & (r_herm <= hi[:, None] + 1e-12))
 
 
 # -- a plate resting on a rigid plane ----------------------------------------------------
