@@ -33,7 +33,8 @@ class GlobalTerm(Protocol):
     ``size`` unknowns, replicated on every rank; ``bind`` gives the term its first global
     index and the field index maps. ``contribute`` returns, for the entries this rank
     computes, residual rows (global index, value) and Jacobian blocks (rows, cols, dense).
-    ``pattern`` lists the (rows, cols) blocks it may fill; ``prescribed`` the global rows
+    ``pattern`` lists the (rows, cols) blocks it may fill (a term whose blocks change, e.g.
+    contact, calls ``system.request_pattern_update()``); ``prescribed`` the global rows
     held fixed (value already set by ``set_time``).
     """
 

@@ -10,8 +10,10 @@ f_Ta) of every slave point, ``restore()`` drops the step's trial state.
 Slave points are the Gauss points (``points_per_axis``² per cell) of the slave plate's cells
 owned by this rank. The master of an STS pair is a plate whose whole configuration is
 gathered on every rank (allgather) so the closest point may lie in any cell; the master of an
-STRS pair is a ``RigidSurface`` (planar faces fixed in a rigid body's frame). The pointwise
-law is ``forms.contact``. See docs/contact.md.
+STRS pair is a ``RigidSurface`` (planar faces fixed in a rigid body's frame). Only the
+(slave point, master cell) pairs within the step's motion of each other are projected and
+coupled in the matrix pattern; each state is evaluated once (residual, then Jacobian, then
+commit). The pointwise law is ``forms.contact``. See docs/contact.md.
 """
 from __future__ import annotations
 
@@ -36,8 +38,8 @@ _H = 1e-30            # complex step
 _XI_TOL = 1e-8        # a projection is inside a master cell if xi in [-tol, 1 + tol]^2
 _PROJ_TOL = 1e-13     # closest-point Newton: converged when |d xi| < tol
 _PROJ_ITS = 30        # ... or after this many iterations
-_SAFETY = 2.0         # candidate margin: 1.25 offset + this x the last step's motion
-_VALUES = [0, 4, 8, 12]  # the position DOFs among a BFS cell's 16
+_SAFETY = 2.0         # candidate margin: 1.25 offset + this x the last step's approach
+_HORIZON = 5.0        # ... of the pairs nearer than this x the offset
 
 
 # -- bodies and pairs -----------------------------------------------------------------
@@ -396,11 +398,12 @@ class _PairBase:
         self.trial: _State | None = None
         self.slave_rows = np.unique(slave.gidx) if self.n_cells else np.zeros(0, np.int64)
         self.h: float | None = None          # size of the step under way
-        self.speed = 0.0                     # relative motion per unit time, last step
+        self.speed = 0.0                     # approach per unit time, last step
         self.margin = 0.0                    # candidate margin of the step under way
         self.declared = np.zeros(0, np.int64)  # couplings in the matrix pattern
         self.last_configuration = None
         self._committed_configuration = None
+        self._committed_distances = None
         self._cache: _Evaluation | None = None
 
     def slave_q(self) -> np.ndarray:
@@ -413,7 +416,7 @@ class _PairBase:
     def _margin(self, h: float | None) -> float:
         """Candidate margin of a step of size h: the offset (a point touches at that distance
         from the master, and stays within it while it penetrates up to twice the offset)
-        with a quarter more, plus the motion expected in the step."""
+        with a quarter more, plus twice the approach of the last step (per unit h)."""
         return 1.25 * self.offset + _SAFETY * self.speed * (h or 0.0)
 
     def prepare(self, h: float) -> None:
@@ -423,12 +426,15 @@ class _PairBase:
             self._set_candidates(self._margin(h))
 
     def commit(self, config) -> None:
-        """The accepted configuration: the motion of the last step and the candidates and
-        pattern of the next one (margin for a step as long as the last)."""
-        prev = self._committed_configuration
+        """The accepted configuration: the approach of the last step (largest decrease of a
+        point-master distance among the pairs nearer than the horizon) and the candidates
+        and pattern of the next step (margin for a step as long as the last)."""
+        dist = self._distances(config)
+        prev = self._committed_distances
         if prev is not None and self.h:
-            self.speed = self._motion(prev, config) / self.h
-        self._committed_configuration = config
+            near = np.minimum(dist, prev) <= _HORIZON * self.offset
+            self.speed = float(np.max(prev[near] - dist[near], initial=0.0)) / self.h
+        self._committed_configuration, self._committed_distances = config, dist
         self._set_candidates(self._margin(self.h))
 
     def _declare(self, needed: np.ndarray, wide: np.ndarray | None = None) -> None:
@@ -529,29 +535,29 @@ class _STSPair(_PairBase):
         return out
 
     @staticmethod
-    def _motion(prev, config) -> float:
-        """Largest slave + largest master nodal displacement between two configurations."""
-        d = [np.abs(a[:, _VALUES] - b[:, _VALUES]).max() if a.size else 0.0
-             for a, b in zip(prev, config)]
-        return float(d[0] + d[1])
-
-    def _near(self, r_s: np.ndarray, qm_all: np.ndarray, margin: float) -> np.ndarray:
-        """Keys of the (point, master cell) pairs whose control-net box (which contains the
-        patch) lies within ``margin`` of the point: every pair closer than that."""
+    def _box_distance(r_s: np.ndarray, qm_all: np.ndarray) -> np.ndarray:
+        """Distance (n, Nc) of each point to each master cell's control-net box, which
+        contains the patch: never more than the distance to the patch."""
         net = law_forms.control_net(qm_all)                            # (Nc, 16, 3)
         lo, hi = net.min(axis=1), net.max(axis=1)
         d = np.maximum(np.maximum(lo[None] - r_s[:, None], r_s[:, None] - hi[None]), 0.0)
-        ip, ic = np.nonzero(np.einsum("pck,pck->pc", d, d) <= margin**2)
+        return np.sqrt(np.einsum("pck,pck->pc", d, d))
+
+    def _distances(self, config) -> np.ndarray:
+        return self._box_distance(self.slave_points(config[0]), config[1])
+
+    def _keys(self, dist: np.ndarray, margin: float) -> np.ndarray:
+        """Keys of the (point, master cell) pairs within ``margin``."""
+        ip, ic = np.nonzero(dist <= margin)
         return ip * self.nc + ic
 
     def _set_candidates(self, margin: float) -> None:
-        qs_c, qm_all = self._committed_configuration
-        r_s = self.slave_points(qs_c)
-        keys = self._near(r_s, qm_all, margin)
+        dist = self._committed_distances
+        keys = self._keys(dist, margin)
         self._replace_candidates(keys)
         self.margin = margin
         cells = self.slave_cell_pairs
-        self._declare(cells(keys), cells(self._near(r_s, qm_all, 2.0 * margin)))
+        self._declare(cells(keys), cells(self._keys(dist, 2.0 * margin)))
 
     def slave_cell_pairs(self, keys: np.ndarray) -> np.ndarray:
         """(slave cell, master cell) keys of (point, master cell) keys."""
@@ -571,7 +577,8 @@ class _STSPair(_PairBase):
         """Pairs that came within the margin during the step join the candidates (the motion
         exceeded the estimate): their points get the history the search at the start of the
         step would have given them, and the pattern grows."""
-        new = np.setdiff1d(self._near(r_s, qm_all, self.margin), self.cand, assume_unique=True)
+        new = np.setdiff1d(self._keys(self._box_distance(r_s, qm_all), self.margin), self.cand,
+                           assume_unique=True)
         if not len(new):
             return
         keys = np.union1d(self.cand, new)
@@ -767,23 +774,16 @@ class _STRSPair(_PairBase):
         A = self.master.term.body.rotation(q_c)
         return (self.slave_points(qs_c) - q_c[:3]) @ A
 
-    def _motion(self, prev, config) -> float:
-        """Largest motion of a slave point relative to the body."""
-        if not self.n_points:
-            return 0.0
-        return float(np.linalg.norm(self._body_points(config) - self._body_points(prev),
-                                    axis=1).max())
-
-    def _near_cells(self, rho: np.ndarray, margin: float) -> np.ndarray:
-        face, d = self._select_faces(rho)
-        return np.unique(self.cell_of[(face >= 0) & (d <= margin)])
+    def _distances(self, config) -> np.ndarray:
+        """Signed distance (n) of each point to its face (inf: no face)."""
+        face, d = self._select_faces(self._body_points(config))
+        return np.where(face >= 0, d, np.inf)
 
     def _set_candidates(self, margin: float) -> None:
         self.margin = margin
-        if not self.n_points:
-            return
-        rho = self._body_points(self._committed_configuration)
-        self._declare(self._near_cells(rho, margin), self._near_cells(rho, 2.0 * margin))
+        d = self._committed_distances
+        self._declare(np.unique(self.cell_of[d <= margin]),
+                      np.unique(self.cell_of[d <= 2.0 * margin]))
 
     def _frames(self, qc):
         """A (D, 3, 3) and dA (D, 3, 3, 3) for coordinate sets qc (D, 6); complex-safe."""

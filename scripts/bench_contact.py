@@ -100,18 +100,20 @@ def per_step(r: dict) -> dict:
     return row
 
 
-def probe_difference(a: dict, b: dict) -> tuple[float, str]:
-    """Largest max|a - b| / max|a| over the probes (and which), equal step times required."""
+def probe_difference(a: dict, b: dict) -> tuple[float, str, float]:
+    """Largest max|a - b| / max|a| over the probes (and which); probes that vanish (max|a|
+    < 1e-12, e.g. v by symmetry) are compared absolutely: their largest max|a - b|."""
     pa, pb = np.array(a["probes"], float), np.array(b["probes"], float)
     if pa.shape != pb.shape or not np.allclose(pa[:, 0], pb[:, 0], rtol=0, atol=1e-12):
-        return np.inf, "different steps"
-    worst, name = 0.0, ""
+        return np.inf, "different steps", np.inf
+    worst, name, zero = 0.0, "", 0.0
     for j, n in enumerate(a["probe_names"][1:], start=1):
-        scale = np.abs(pa[:, j]).max()
-        d = np.abs(pa[:, j] - pb[:, j]).max() / scale if scale > 0 else 0.0
-        if d > worst:
-            worst, name = d, n
-    return worst, name
+        scale, d = np.abs(pa[:, j]).max(), np.abs(pa[:, j] - pb[:, j]).max()
+        if scale < 1e-12:
+            zero = max(zero, d)
+        elif d / scale > worst:
+            worst, name = d / scale, n
+    return worst, name, zero
 
 
 def main() -> None:
@@ -156,7 +158,7 @@ def main() -> None:
         rows.append({"variant": label, "steps": runs[0]["steps"], "dofs": runs[0]["dofs"],
                      **best})
     (b_label, b_runs), (n_label, n_runs) = results.items()
-    diff, which = probe_difference(b_runs[0], n_runs[0])
+    diff, which, zero = probe_difference(b_runs[0], n_runs[0])
     with open(out / "bench_contact.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
@@ -177,7 +179,7 @@ def main() -> None:
     print(f"({rows[0]['dofs']} DOFs, {rows[0]['steps']} steps of {args.dt} s, per step, ms; "
           f"min of {args.repeat} runs; CSV: {out / 'bench_contact.csv'})")
     print(f"probes, {b_label} vs {n_label}: max |difference| / max |value| = {diff:.2e} "
-          f"({which})")
+          f"({which}); vanishing probes differ by <= {zero:.1e}")
 
 
 if __name__ == "__main__":
