@@ -432,7 +432,8 @@ class _PairBase:
         dist = self._distances(config)
         prev = self._committed_distances
         if prev is not None and self.h:
-            near = np.minimum(dist, prev) <= _HORIZON * self.offset
+            near = (np.isfinite(dist) & np.isfinite(prev)          # STRS: inf without a face
+                    & (np.minimum(dist, prev) <= _HORIZON * self.offset))
             self.speed = float(np.max(prev[near] - dist[near], initial=0.0)) / self.h
         self._committed_configuration, self._committed_distances = config, dist
         self._set_candidates(self._margin(self.h))
