@@ -40,6 +40,7 @@ _PROJ_TOL = 1e-13     # closest-point Newton: converged when |d xi| < tol
 _PROJ_ITS = 30        # ... or after this many iterations
 _SAFETY = 2.0         # candidate margin: 1.25 offset + this x the last step's approach
 _HORIZON = 5.0        # ... of the pairs nearer than this x the offset
+_WIDE = 1.5           # a rebuilt pattern declares the couplings within this x the margin
 
 
 # -- bodies and pairs -----------------------------------------------------------------
@@ -440,7 +441,7 @@ class _PairBase:
 
     def _declare(self, needed: np.ndarray, wide: np.ndarray | None = None) -> None:
         """Keep the declared couplings a superset of ``needed``. At a commit (``wide``: the
-        couplings within twice the margin) the declaration becomes ``wide`` when it misses
+        couplings within _WIDE x the margin) the declaration becomes ``wide`` when it misses
         one or holds more stale couplings than wide ones (a rebuild of the matrix costs an
         LU analysis; this hysteresis keeps them rare)."""
         if self.owner.dense:
@@ -537,11 +538,23 @@ class _STSPair(_PairBase):
 
     @staticmethod
     def _box_distance(r_s: np.ndarray, qm_all: np.ndarray) -> np.ndarray:
-        """Distance (n, Nc) of each point to each master cell's control-net box, which
-        contains the patch: never more than the distance to the patch."""
+        """Distance (n, Nc) of each point to each master cell's control-net box, oriented
+        along the cell's corner edges and normal: the box contains the net's convex hull,
+        hence the patch, so this never exceeds the distance to the patch (and is tight for
+        a flat cell at any inclination)."""
         net = law_forms.control_net(qm_all)                            # (Nc, 16, 3)
-        lo, hi = net.min(axis=1), net.max(axis=1)
-        d = np.maximum(np.maximum(lo[None] - r_s[:, None], r_s[:, None] - hi[None]), 0.0)
+        c = net.mean(axis=1)
+        e1, e2 = net[:, 12] - net[:, 0], net[:, 3] - net[:, 0]         # corner to corner
+        n = np.cross(e1, e2)
+        ok = (np.linalg.norm(n, axis=1) > 0) & (np.linalg.norm(e1, axis=1) > 0)
+        R = np.broadcast_to(np.eye(3), (len(net), 3, 3)).copy()         # rows: box axes
+        t1 = e1[ok] / np.linalg.norm(e1[ok], axis=1)[:, None]
+        nn = n[ok] / np.linalg.norm(n[ok], axis=1)[:, None]
+        R[ok] = np.stack([t1, np.cross(nn, t1), nn], axis=1)
+        local = np.einsum("cij,ckj->cki", R, net - c[:, None])
+        lo, hi = local.min(axis=1), local.max(axis=1)
+        x = np.einsum("cij,pcj->pci", R, r_s[:, None] - c[None])
+        d = np.maximum(np.maximum(lo[None] - x, x - hi[None]), 0.0)
         return np.sqrt(np.einsum("pck,pck->pc", d, d))
 
     def _distances(self, config) -> np.ndarray:
@@ -558,7 +571,7 @@ class _STSPair(_PairBase):
         self._replace_candidates(keys)
         self.margin = margin
         cells = self.slave_cell_pairs
-        self._declare(cells(keys), cells(self._keys(dist, 2.0 * margin)))
+        self._declare(cells(keys), cells(self._keys(dist, _WIDE * margin)))
 
     def slave_cell_pairs(self, keys: np.ndarray) -> np.ndarray:
         """(slave cell, master cell) keys of (point, master cell) keys."""
@@ -784,7 +797,7 @@ class _STRSPair(_PairBase):
         self.margin = margin
         d = self._committed_distances
         self._declare(np.unique(self.cell_of[d <= margin]),
-                      np.unique(self.cell_of[d <= 2.0 * margin]))
+                      np.unique(self.cell_of[d <= _WIDE * margin]))
 
     def _frames(self, qc):
         """A (D, 3, 3) and dA (D, 3, 3, 3) for coordinate sets qc (D, 6); complex-safe."""
