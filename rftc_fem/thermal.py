@@ -25,6 +25,7 @@ from forms import heat as heat_forms
 from forms.heat import ThermalMaterial
 
 from . import cli, compat
+from .tables import SEC6_PLATE
 from .elements import cell_frame, hermite_interpolate
 from .integrators import ThetaMethod
 from .plate import Plate
@@ -298,14 +299,9 @@ def thermal_simulation(plate: Plate, thermal: ThermalPlate, bcs, rho_inf: float 
 
 
 # -- command line shared by the thermal scripts --------------------------------------------
-PAPER_PLATE = {"length": 4.0, "width": 2.0, "thickness": 0.01, "rho": 36.8, "E": 1.93e9,
-               "nu": 0.3, "alpha": 2.3e-5, "conductivity": 1.5, "specific_heat": 921.0}
-"""Sec. 6.1 plate data (SI)."""
-
-
 def add_plate_arguments(p, nx: int, ny: int) -> None:
     """Material, geometry, heat-model and mesh flags (paper Sec. 6 defaults)."""
-    d = PAPER_PLATE
+    d = SEC6_PLATE
     g = p.add_argument_group("plate and material (paper Sec. 6.1)")
     g.add_argument("--length", type=cli.positive, default=d["length"], help="l (m)")
     g.add_argument("--width", type=cli.positive, default=d["width"], help="b (m)")

@@ -38,9 +38,11 @@ from rftc_fem import cli, compat, io
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.newton import NewtonSolver
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.tables import SEC6_PLATE
 
 # Sec. 6.1 plate and material (the cantilever of Sec. 6.2 uses the same)
-L, B, H, RHO, E, NU, ALPHA, C = 4.0, 2.0, 0.01, 36.8, 1.93e9, 0.3, 2.3e-5, 921.0
+L, B, H, RHO, E, NU, ALPHA, C = (SEC6_PLATE[k] for k in ("length", "width", "thickness", "rho",
+                                                          "E", "nu", "alpha", "specific_heat"))
 
 
 def critical_temperature(length: float, width: float, nx: int, ny: int,

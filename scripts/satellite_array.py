@@ -38,20 +38,16 @@ from rftc_fem import cli, io
 from rftc_fem.pictures import PlateSampler, render
 from rftc_fem.runner import Plot, SceneOutput, run_scene
 from rftc_fem.spacecraft import satellite
+from rftc_fem.tables import TABLE1
 from forms.heat import VARIANTS
 from rftc_fem.thermal import DEFAULT_SPACE, SPACES, Sun
-
-TABLE1 = {"E": 1.93e9, "nu": 0.3, "rho": 36.8, "thickness": 0.01, "alpha": 2.3e-5,
-          "damping": 1e-4, "conductivity": 1.5, "specific_heat": 921.0, "S0": 1350.0,
-          "absorptivity": 0.79, "emissivity": 0.7, "T_ref": 273.0}
-
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Table 1 data and model switches shared with maneuver.py."""
     d = TABLE1
     p.add_argument("--model", choices=("rftc", "rfct", "rfc"), default="rftc",
                    help="RFTC: incidence from the deformed normal; RFCT: constant; RFC: no heat")
-    p.add_argument("--solar-angle", type=cli.finite, default=65.0, help="a0 (deg)")
+    p.add_argument("--solar-angle", type=cli.finite, default=d["solar_angle_deg"], help="a0 (deg)")
     p.add_argument("--specific-heat", type=cli.positive, default=d["specific_heat"],
                    help="c (J/kg/K)")
     p.add_argument("--damping", type=cli.nonnegative, default=d["damping"], help="mu (1/s)")
@@ -70,8 +66,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="zeta of both faces")
     p.add_argument("--reference-temperature", type=cli.nonnegative, default=d["T_ref"],
                    help="T_r (K)")
-    p.add_argument("--length", type=cli.positive, default=8.0, help="array length (m)")
-    p.add_argument("--width", type=cli.positive, default=1.0, help="array width (m)")
+    p.add_argument("--length", type=cli.positive, default=d["length"], help="array length (m)")
+    p.add_argument("--width", type=cli.positive, default=d["width"], help="array width (m)")
     p.add_argument("--nx", type=cli.count, default=16, help="elements along the length")
     p.add_argument("--ny", type=cli.count, default=2, help="elements across the width")
     p.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
@@ -90,8 +86,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
     p.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE,
                    help="space of [T0, T1]")
-    p.add_argument("--hub-mass", type=cli.positive, default=2000.0, help="hub mass (kg)")
-    p.add_argument("--hub-inertia", type=cli.positive, nargs=3, default=[200.0] * 3,
+    p.add_argument("--hub-mass", type=cli.positive, default=d["hub_mass"], help="hub mass (kg)")
+    p.add_argument("--hub-inertia", type=cli.positive, nargs=3, default=list(d["hub_inertia"]),
                    metavar=("JX", "JY", "JZ"), help="hub inertia in its frame (kg m^2)")
 
 

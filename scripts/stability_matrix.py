@@ -442,7 +442,7 @@ def check_eclipse(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:
     """T0 is uniform (uniform flux, no in-plane gradient): rho c h dT0/dt = q^+ + q^-. In the
     first step after t_s: radiation only, -2 zeta sigma (T^4 - T_a^4) at T = T_r + T0(t_s)."""
     from forms.heat import STEFAN_BOLTZMANN
-    from rftc_fem.thermal import PAPER_PLATE as pp
+    from rftc_fem.tables import SEC6_PLATE as pp
     o = Outputs(out)
     if (why := o.basic()):
         return False, why, o.counters()
