@@ -11,6 +11,17 @@ with a_m, a_f, gamma, beta from rho_inf (61-62). The UFL expressions ``accelerat
 ``velocity`` are linear in the unknown q_{n+1} with slopes beta', gamma' of Eq. (65), so
 ``ufl.derivative`` of a residual gives the Newton matrix of Eq. (72).
 
+Variable steps: a_n approximates qdd(t_n + (a_m - a_f) h), so when the step changes from h to
+h' the history is moved to the new offset, a_n <- qdd_n + (h'/h) (a_n - qdd_n) (first order in
+the offset, which keeps the scheme second order on a varying step sequence; without it the
+order drops to one). At rho_inf = 1 (a_m = a_f) a_n = qdd_n and nothing changes.
+
+Newton starts from q_n + h qd_n, the constant-velocity part of the predictor (56)-(57). The
+acceleration terms of (57), h^2 (1/2 - beta) a_n + h^2 beta a_{n+1}, are left out: for the
+unresolved modes (omega h >> 1) of a finite-element model they scale as (omega h)^2 and throw
+the start far from the solution (docs/stability.md: at h = T/2 of a cantilever strip the
+first residual is 7e7 instead of 4e-2). The converged step does not depend on the start.
+
 ``ThetaMethod`` for first-order fields p (temperatures), Eqs. (66-68):
 M (p_{n+1} - p_n)/h + theta R(p_{n+1}) + (1 - theta) R(p_n) = 0.
 """
@@ -77,10 +88,14 @@ class AlphaArrays:
         self.a_n[:] = self.acc_n
 
     def prepare(self, h: float) -> None:
-        """Set the step size h, the step's coefficients and the predictor (Eqs. 56-58) into q."""
+        """Set the step size h, the step's coefficients (Eqs. 57-58, 65) and Newton's start
+        q_n + h qd_n into q; a step size other than the last one moves a_n to the new
+        offset (module docstring)."""
         if not h > 0.0:
             raise ValueError(f"time step must be positive, got {h!r}")
         p = self.params
+        if self.h > 0.0 and h != self.h:
+            self.a_n[:] = self.acc_n + (h / self.h) * (self.a_n - self.acc_n)
         self.h = h
         am, af, g, b = p.alpha_m, p.alpha_f, p.gamma, p.beta
         self.beta_p = (1.0 - am) / ((1.0 - af) * b * h * h)
@@ -88,8 +103,7 @@ class AlphaArrays:
         self.q_hat[:] = self.q_n + h * self.v_n + h * h * (0.5 - b) * self.a_n
         self.v_hat[:] = self.v_n + h * (1.0 - g) * self.a_n
         self.acc_hat[:] = (am * self.a_n - af * self.acc_n) / (1.0 - af)
-        a_pred = (af * self.acc_n - am * self.a_n) / (1.0 - am)      # Eq. (56), qdd_{n+1} = 0
-        self.q[:] = self.q_hat + h * h * b * a_pred                   # Eq. (57)
+        self.q[:] = self.q_n + h * self.v_n
 
     def acceleration_of(self, q: np.ndarray) -> np.ndarray:
         """qdd_{n+1} for a given q_{n+1} (works on complex arrays too)."""
