@@ -295,6 +295,35 @@ class Contact:
         for pair in self._pairs:
             pair.trial = pair.committed
 
+    # -- step limit (Simulation's step limiter hook) ----------------------------------
+    omega_dt_max = 1.0
+    """Largest omega_N h of a step in which a contact point opens or closes."""
+
+    def penalty_frequency(self, label: str) -> float:
+        """omega_N = sqrt(eps_N / m) of pair ``label``: a unit area of the slave on the
+        penalty spring, 1/m = 1/(rho h)_slave + 1/(rho h)_master (rigid master: 0)."""
+        pair = next((p for p in self.pairs if p.label == label), None)
+        if pair is None:
+            raise ValueError(f"no contact pair labelled {label!r}")
+        inv_m = 0.0
+        for name in (pair.slave, pair.master):
+            b = self.bodies[name]
+            if isinstance(b, Plate):
+                inv_m += 1.0 / (b.material.rho * b.material.thickness)
+        return float(np.sqrt(pair.law.eps_n * inv_m))
+
+    def max_step(self) -> float:
+        """omega_dt_max / omega_N of the stiffest pair in which a point of this rank changed
+        between active and inactive in the step being solved (trial vs accepted state),
+        inf otherwise: an impact or a release is resolved in time, a lasting contact is not
+        limited."""
+        h = np.inf
+        for p in self._pairs:
+            if p.trial is not None and p.committed is not None and \
+                    np.any(p.trial.active != p.committed.active):
+                h = min(h, self.omega_dt_max / self.penalty_frequency(p.pair.label))
+        return h
+
     # -- diagnostics -----------------------------------------------------------------
     def pressure(self, name: str) -> fem.Function:
         """Contact pressure (Pa) on plate ``name`` as a slave, cellwise (DG0): the |normal

@@ -9,6 +9,11 @@ With ``tol`` set, the step size is also controlled by the local error estimate o
 second-order fields (Noels et al. [55]): a step whose estimate exceeds ``tol`` is rejected,
 and every step is resized by h_new = h * min(1.5, max(0.2, 0.8 (tol/err)^(1/3))), never beyond
 the requested dt.
+
+Step limiters: an integrator or global term with a ``max_step()`` method (e.g. ``Contact``,
+which resolves impacts) is asked after each converged Newton solve for the largest step the
+trial state admits; a longer step is rejected and retried at that size (not below dt_min), and
+grows back like a step halved after a Newton failure.
 """
 from __future__ import annotations
 
@@ -42,6 +47,7 @@ class RunStats:
     dt_max: float = 0.0
     max_newton_iterations: int = 0
     error_rejections: int = 0
+    limited_steps: int = 0
 
 
 class Simulation:
@@ -69,11 +75,21 @@ class Simulation:
         self.after_step = after_step or (lambda t: None)
         self.stats = RunStats()
         self.comm: MPI.Comm = system.x.getComm().tompi4py()
+        limiters = [o for o in (*self.integrators, *system.terms) if hasattr(o, "max_step")]
+        self.limiters = [o for k, o in enumerate(limiters)
+                         if not any(o is other for other in limiters[:k])]
 
     def local_error(self) -> float:
         """Largest local error estimate over the second-order integrators and ranks."""
         errs = [it.local_error() for it in self.integrators if hasattr(it, "local_error")]
         return self.comm.allreduce(max(errs, default=0.0), op=MPI.MAX)
+
+    def max_step(self) -> float:
+        """Smallest ``max_step()`` of the step limiters over ranks for the trial state."""
+        if not self.limiters:
+            return np.inf
+        local = min(o.max_step() for o in self.limiters)
+        return self.comm.allreduce(local, op=MPI.MIN)
 
     def run(self, t0: float, t_end: float, dt: float, dt_min: float | None = None,
             grow_after: int = 4, progress: Callable[[float], None] | None = None,
@@ -117,6 +133,14 @@ class Simulation:
                         st.status = (f"stopped: Newton did not converge at t={t:.6g} s even with "
                                      f"dt={h_step:.3g} s ({rep.reason})")
                         break
+                    continue
+                limit = max(self.max_step(), dt_min)
+                if h_step > limit * (1.0 + 1e-9):
+                    st.rejected_steps += 1
+                    st.limited_steps += 1
+                    for it in self.integrators:
+                        it.restore()
+                    h, good = limit, 0
                     continue
                 if tol is not None:
                     err = self.local_error()

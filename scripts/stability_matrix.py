@@ -118,9 +118,10 @@ def static_depth(eps: float) -> float:
 
 
 def plate_on_plane(out: Path, quick: bool, eps: float, v0: float = 0.05,
-                   depth0: float = 0.0, rho_inf: float = 0.5, dt: float | None = None) -> None:
+                   depth0: float = 0.0, rho_inf: float = 0.5, dt: float | None = None,
+                   t_end: float | None = None) -> None:
     """Plate released at a penetration ``depth0`` (m) moving down at v0 onto a fixed plane;
-    dt = 2.5 ms (quick) or 1 ms unless given."""
+    dt = 2.5 ms (quick) or 1 ms and t_end = 0.25 s (quick) or 0.5 s unless given."""
     import ufl
     from dolfinx import fem
     from mpi4py import MPI
@@ -167,7 +168,7 @@ def plate_on_plane(out: Path, quick: bool, eps: float, v0: float = 0.05,
                   max(0.0, -s["min_gap"]), s["normal_force"][2], s["active"]]
         return values if MPI.COMM_WORLD.rank == 0 else None
 
-    t_end = 0.25 if quick else 0.5
+    t_end = t_end or (0.25 if quick else 0.5)
     dt = dt or (2.5e-3 if quick else 1e-3)
     output = SceneOutput(["mean_w", "mean_vz", "penetration", "normal_force", "active"], sample,
                          switches={"eps_n": eps, "v0": v0, "depth0": depth0, "rho_inf": rho_inf,

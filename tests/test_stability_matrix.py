@@ -37,3 +37,22 @@ def test_case_passes(case, tmp_path):
         rows = list(csv.DictReader(fh))
     assert [r["case"] for r in rows] == [case]
     assert rows[0]["result"] == "PASS", rows[0]
+
+
+def test_impact_resolved_by_step_limit(sm, tmp_path):
+    """Plate landing at v0 = 5 cm/s on a plane with eps_N = 1e9 N/m^3 (omega_N dt = 13.6 at
+    the requested dt = 1 ms): Contact.max_step() limits the steps in which points open or
+    close to omega_N h <= 1, so the impacts are resolved and the penalty contact cannot gain
+    energy. Bounds from the energy balance (damping only lowers them): rebound speed <= v0,
+    depth <= delta with eps delta^2 / 2 = rho h (v0^2 / 2 + g delta)."""
+    eps, v0 = 1e9, 0.05
+    sm.plate_on_plane(tmp_path, True, eps, v0=v0, dt=1e-3, t_end=0.02)
+    o = sm.Outputs(tmp_path)
+    assert o.basic() is None
+    w2 = eps / (sm.PLATE["rho"] * sm.PLATE["h"])
+    delta = (sm.G + np.sqrt(sm.G**2 + w2 * v0**2)) / w2
+    assert o.col("penetration").max() <= delta
+    assert o.col("mean_vz").max() <= v0
+    assert o.col("mean_vz").max() > 0.5 * v0       # it did bounce (damping e^{-25 t})
+    assert o.summary["rejected_steps"] > 0         # the limiter acted
+    assert np.diff(o.col("t")).min() <= 1.0 / np.sqrt(w2) * (1 + 1e-9)
