@@ -25,9 +25,11 @@ from typing import Callable, Sequence
 import numpy as np
 from dolfinx import common
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from .assembly import MonolithicSystem
-from .integrators import GeneralizedAlpha, ThetaMethod
+from .integrators import AlphaArrays, GeneralizedAlpha, ThetaMethod
+from .joints import Multipliers
 from .newton import NewtonSolver
 
 log = logging.getLogger(__name__)
@@ -83,6 +85,121 @@ class Simulation:
         """Largest local error estimate over the second-order integrators and ranks."""
         errs = [it.local_error() for it in self.integrators if hasattr(it, "local_error")]
         return self.comm.allreduce(max(errs, default=0.0), op=MPI.MAX)
+
+    def initial_accelerations(self, t0: float = 0.0, tau: float = 1e-4) -> None:
+        """Consistent qdd_0 and lambda_0 at t0 for the current q_0, qd_0 of every
+        generalized-alpha state (fields and rigid bodies), also for a system that starts in
+        motion: solves
+
+            M qdd_0 + Phi_q^T lambda_0 = Q(q_0, qd_0),
+            Phi_q qdd_0 = -d^2/dt^2 Phi(q_0 + qd_0 t, t) at t = t0
+
+        (the acceleration-level constraint, whose right side holds the Phi_qq, Phi_qt and
+        Phi_tt terms; taken by central differences of step ``tau`` along the constant-velocity
+        path, exact for constraints quadratic in t). Prescribed coordinates and Dirichlet DOFs
+        get the second difference of their prescribed values, temperatures are held. M and
+        Phi_q come from the Newton matrix (Eq. 72) at beta' = 1 and 0 (gamma' = 0), which is
+        affine in beta' at q = q_hat. Sets a_0 = qdd_0 and the multipliers to lambda_0."""
+        system, alphas = self.system, [it for it in self.integrators
+                                       if isinstance(it, AlphaArrays)]
+        x0, b, vx = system.x.duplicate(), system.b.duplicate(), system.x.duplicate()
+        self.before_step(t0)
+        system.apply_bcs()
+        system.gather(x0)
+        fields = {id(al.function): al for al in alphas if isinstance(al, GeneralizedAlpha)}
+        saved = [u.x.array.copy() for u in system.unknowns]
+        saved_q = [al.q.copy() for al in alphas]
+        for u in system.unknowns:        # velocity in the monolithic layout, 0 elsewhere
+            u.x.array[:] = fields[id(u)].v_n if id(u) in fields else 0.0
+        for al in alphas:
+            al.q[:] = al.v_n
+        system.gather(vx)
+        lam = vx.duplicate()             # 1 on the multiplier rows
+        r0, r1 = lam.getOwnershipRange()
+        for term in system.terms:
+            if isinstance(term, Multipliers):
+                rows = np.arange(term.offset, term.offset + term.size)
+                lam.getArray(readonly=False)[rows[(rows >= r0) & (rows < r1)] - r0] = 1.0
+        free = lam.copy()
+        free.scale(-1.0)
+        free.shift(1.0)
+        vx.pointwiseMult(vx, free)
+        for u, a in zip(system.unknowns, saved):
+            u.x.array[:] = a
+        for al, q in zip(alphas, saved_q):
+            al.q[:] = q
+        # q = q_hat = q_0, qdd(q) = beta' (q - q_0), qd = qd_0
+        for al in alphas:
+            al.q_hat[:] = al.q
+            al.v_hat[:] = al.v_n
+            al.acc_hat[:] = 0.0
+        mats = []
+        for beta_p in (1.0, 0.0):
+            for al in alphas:
+                al.beta_p, al.gamma_p = beta_p, 0.0
+                if isinstance(al, GeneralizedAlpha):
+                    al._beta_c.value, al._gamma_c.value = beta_p, 0.0
+            system.jacobian(None, x0, system.A, system.A)
+            mats.append(system.A.copy())
+        A, J0 = mats
+        A.axpy(-1.0, J0, structure=PETSc.Mat.Structure.SAME)            # M
+        for left, right in ((lam, None), (None, lam)):                  # Phi_q, Phi_q^T
+            G = J0.copy()
+            G.diagonalScale(left, right)
+            A.axpy(1.0, G, structure=PETSc.Mat.Structure.SAME)
+            G.destroy()
+        held = A.findZeroRows()          # Dirichlet, prescribed, temperature rows
+        A.zeroRows(held, diag=1.0)
+        system.residual(None, x0, b)
+        rhs = b.copy()
+        rhs.scale(-1.0)
+        # second differences: constraint rows along q_0 + qd_0 t, held rows of their values
+        xs = []
+        for step in (-tau, 0.0, tau):
+            self.before_step(t0 + step)
+            system.apply_bcs()
+            xh = x0.duplicate()
+            system.gather(xh)
+            xp = x0.copy()
+            xp.axpy(step, vx)
+            bp = b.duplicate()
+            system.residual(None, xp, bp)
+            xs.append((xh, bp))
+        d2 = [xs[0][i].copy() for i in range(2)]
+        for i in range(2):
+            d2[i].axpy(-2.0, xs[1][i])
+            d2[i].axpy(1.0, xs[2][i])
+            d2[i].scale(1.0 / tau**2)
+        r = rhs.getArray(readonly=False)
+        on_lam = lam.getArray(readonly=True) > 0.5
+        r[on_lam] = -d2[1].getArray(readonly=True)[on_lam]
+        held_rows = held.getIndices() - r0
+        r[held_rows] = d2[0].getArray(readonly=True)[held_rows]
+        del r
+        y = x0.duplicate()
+        ksp = PETSc.KSP().create(A.getComm())  # the Newton solver's direct solve options
+        ksp.setOptionsPrefix(self.newton.prefix)
+        ksp.setOperators(A)
+        ksp.setFromOptions()
+        ksp.solve(rhs, y)
+        ksp.destroy()
+        # y: qdd_0 of fields and bodies, lambda_0 - lambda on the multiplier rows
+        lam_old = [t.values() for t in system.terms if isinstance(t, Multipliers)]
+        system.scatter(y)
+        qdd = {id(al): al.q.copy() for al in alphas}
+        for t, old in zip([t for t in system.terms if isinstance(t, Multipliers)], lam_old):
+            t.set_values(old + t.values())
+        for u, a in zip(system.unknowns, saved):
+            u.x.array[:] = a
+        for al, q in zip(alphas, saved_q):
+            al.q[:] = q
+            al.set_initial(velocity=al.v_n.copy(), acceleration=qdd[id(al)])
+        for it in self.integrators:      # drop trial states (contact) of the evaluations
+            if not isinstance(it, AlphaArrays):
+                it.restore()
+        self.before_step(t0)
+        for m in (A, J0, x0, b, vx, lam, free, rhs, y, *[v for pair in xs for v in pair], *d2):
+            m.destroy()
 
     def max_step(self) -> float:
         """Smallest ``max_step()`` of the step limiters over ranks for the trial state."""
