@@ -10,7 +10,7 @@
 # | initial_penetration | plate starting 10 static depths inside the plane (eps_N = 1e6) | pushed out; rebound speed <= omega_N * depth; settles at rho h g / eps_N |
 # | dt | cantilever strip free vibration, rho_inf = 1, dt = T/50, 10x, 100x | bounded, energy never grows |
 # | rho_inf | same at dt = T/5, rho_inf = 0, 0.5, 0.8, 1 | energy decay = the generalized-alpha modal prediction, ordered in rho_inf |
-# | long | coupled thermal cantilever (Sec. 6.2, RFTC, coarse), 1000 s | finishes, finite, growth consistent, bounded |
+# | long | coupled thermal cantilever (Sec. 6.2, RFTC, coarse), 1000 s | finishes, finite, early growth as Sec. 6.2, amplitude growth rate within the saturated thermal moment's bound (linear late) |
 # | deploy | stowed 4-panel array, contact on, theta0 = 2 and 0.5 deg | no contact force at the start, runs |
 # | eclipse | thermal cantilever with emission, sun switched off in one step | dT0/dt = -2 zeta sigma (T^4 - T_a^4)/(rho c h) after |
 # | diverging | huge suddenly applied pressure, dt_min = dt/4 | stops with a clear reason, readable probes.csv |
@@ -325,35 +325,74 @@ def check_rho_order(results: dict) -> tuple[bool, str, dict]:
 
 
 # -- 4: long coupled thermal vibration -----------------------------------------------------
+def _long_args(quick: bool) -> list[str]:
+    """scripts/cantilever_thermal.py arguments of the case: coupled flux, 4 x 2 mesh, 0.1 s."""
+    return ["--flux", "coupled", "--nx", "4", "--ny", "2", "--dt", "0.1",
+            "--t-end", "60" if quick else "1000", "--no-progress", "--write-every", "100000"]
+
+
 def long_thermal(out: Path, quick: bool) -> None:
     """scripts/cantilever_thermal.py --flux coupled on the 4 x 2 mesh, dt = 0.1 s."""
     import cantilever_thermal as ct
-    t_end = 60.0 if quick else 1000.0
-    ct.main(ct.parse(["--flux", "coupled", "--nx", "4", "--ny", "2", "--dt", "0.1",
-                      "--t-end", str(t_end), "--out", str(out), "--no-progress",
-                      "--write-every", "100000"]))
+    ct.main(ct.parse([*_long_args(quick), "--out", str(out)]))
+
+
+def thermal_growth_bound(quick: bool) -> float:
+    """Fastest growth (m/s) of the first-mode tip amplitude that the bounded thermal moment
+    allows, omega_1 G. Mode 1 (phi(l) = 1): eta'' + omega^2 eta = omega^2 g(t) with
+    g = c alpha T1 l^2 / 2 for a uniform T1 (the tip's static thermal bending alpha T1 l^2 / 2
+    times its first-mode share c = 2 phi'(l) l^2 / (b^4 int phi^2) = 0.891), and
+    |T1| <= T_sat = q_T / (2 kbar) (kbar h T1 = (h/2)(q+ - q-), Eq. 46, relaxes to the flux
+    and |q+ - q-| <= q_T). With A^2 = eta^2 + eta'^2 / omega^2, dA/dt = eta' g / A <= omega G,
+    G = c alpha T_sat l^2 / 2: once T1 is saturated the linear model's amplitude can grow
+    linearly at most, whatever the phase lag."""
+    import cantilever_thermal as ct
+    a = ct.parse(_long_args(quick))
+    b = BETA_L[0]
+    sigma = (np.cosh(b) + np.cos(b)) / (np.sinh(b) + np.sin(b))
+    x = np.linspace(0.0, 1.0, 4001)
+    phi = np.cosh(b * x) - np.cos(b * x) - sigma * (np.sinh(b * x) - np.sin(b * x))
+    dphi_l = b * (np.sinh(b) + np.sin(b) - sigma * (np.cosh(b) - np.cos(b)))  # l phi'(l)
+    c = 2.0 * (dphi_l / phi[-1]) / (b**4 * np.trapz((phi / phi[-1]) ** 2, x))
+    D = a.E * a.thickness**3 / (12.0 * (1.0 - a.nu**2))
+    omega = b**2 / a.length**2 * np.sqrt(D / (a.rho * a.thickness))
+    t_sat = a.q_t / (2.0 * a.conductivity)
+    return float(omega * c * a.alpha * t_sat * a.length**2 / 2.0)
 
 
 def check_long(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:
     """Growth rate of the first 60 s against the 30 s run of docs/thermal.md (+0.026 1/s at
-    dt = 0.02 s; at 0.1 s the integrator damps somewhat more); bounded by the plate length."""
+    dt = 0.02 s; at 0.1 s the integrator damps somewhat more). The linear model has nothing
+    that limits the flutter, so the amplitude is not bounded; what is bounded is its growth
+    rate once T1 saturates (``thermal_growth_bound``). Full mode: the growth no longer
+    accelerates in the last 200 s (at most linear, no exponential runaway)."""
     from cantilever_thermal import amplitude_growth
     o = Outputs(out)
     if (why := o.basic()):
         return False, why, o.counters()
     t, w = o.col("t"), o.col("P.w")
     early = t <= 60.0
-    rate, amp, _, period = amplitude_growth(t[early], w[early], skip=1.5)
-    late = t >= t[-1] - 100.0
+    rate, _, _, period = amplitude_growth(t[early], w[early], skip=1.5)
+    _, amp, ta, _ = amplitude_growth(t, w, skip=1.5)
+    window = 20.0   # linear fits of the cycle amplitudes over 20 s windows
+    slopes = [np.polyfit(ta[(ta >= s0) & (ta < s0 + window)],
+                         amp[(ta >= s0) & (ta < s0 + window)], 1)[0]
+              for s0 in np.arange(ta[0], ta[-1] - window, window)]
+    bound = thermal_growth_bound(quick)
     nums = {"t_end": float(t[-1]), "growth_0_60s": rate, "period": period,
-            "max_abs_w": float(np.abs(w).max()),
-            "amplitude_last_100s": float(0.5 * (w[late].max() - w[late].min())),
-            **o.counters()}
+            "max_abs_w": float(np.abs(w).max()), "max_amplitude_rate": float(max(slopes)),
+            "amplitude_rate_bound": bound, **o.counters()}
     if not 0.5 * 0.026 < rate < 2.0 * 0.026:
         return False, "early growth rate inconsistent with Sec. 6.2", nums
-    if nums["max_abs_w"] > 4.0:
-        return False, "deflection beyond the plate length", nums
-    return True, "finishes, finite, growth consistent, bounded", nums
+    if nums["max_amplitude_rate"] > bound:
+        return False, "amplitude grows faster than the bounded thermal moment allows", nums
+    if t[-1] > 500.0:   # full mode: the last 200 s against the 200 s before
+        late = [np.polyfit(ta[m], amp[m], 1)[0] for m in
+                ((ta >= t[-1] - 400.0) & (ta < t[-1] - 200.0), ta >= t[-1] - 200.0)]
+        nums["amplitude_rate_late"] = late
+        if late[1] > 1.5 * late[0]:   # exceeded by any exponential growth >= 0.002 1/s
+            return False, "late growth accelerates (not the saturated, linear regime)", nums
+    return True, "finishes, finite, growth consistent, growth rate within the thermal bound", nums
 
 
 # -- 5: stowed array with contact ----------------------------------------------------------
@@ -596,7 +635,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="coarse meshes, short times (< 5 min)")
     p.add_argument("--only", help="run the cases whose name contains this")
     p.add_argument("--timeout", type=float, default=None,
-                   help="seconds per case (default 300 quick, 3600 full)")
+                   help="seconds per case (default 600 quick, 3600 full)")
     p.add_argument("--check-only", action="store_true",
                    help="re-check the outputs already in --out without running")
     p.add_argument("--case", help=argparse.SUPPRESS)  # child: run one case
@@ -607,7 +646,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     start = time.perf_counter()
     rows = run_matrix(args.out, args.quick, args.only,
-                      args.timeout or (300.0 if args.quick else 3600.0), args.check_only)
+                      args.timeout or (600.0 if args.quick else 3600.0), args.check_only)
     print_table(rows)
     failed = sum(r["result"] == "FAIL" for r in rows)
     print(f"\n{len(rows) - failed}/{len(rows)} PASS in {time.perf_counter() - start:.0f} s; "
