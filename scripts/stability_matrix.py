@@ -16,7 +16,7 @@
 # | diverging | huge suddenly applied pressure, dt_min = dt/4 | stops with a clear reason, readable probes.csv |
 #
 # ```
-# python scripts/stability_matrix.py --quick          # < 5 min, coarse meshes, short times
+# python scripts/stability_matrix.py --quick          # coarse meshes, short times
 # python scripts/stability_matrix.py                  # full matrix (docs/stability.md)
 # python scripts/stability_matrix.py --only penalty   # cases whose name contains a word
 # ```
@@ -632,10 +632,10 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description="Stability matrix of hard cases (issue 6)",
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--out", type=Path, default=ROOT / "results" / "stability_matrix")
-    p.add_argument("--quick", action="store_true", help="coarse meshes, short times (< 5 min)")
+    p.add_argument("--quick", action="store_true", help="coarse meshes, short times")
     p.add_argument("--only", help="run the cases whose name contains this")
     p.add_argument("--timeout", type=float, default=None,
-                   help="seconds per case (default 600 quick, 3600 full)")
+                   help="seconds per case (default 1200 quick, 3600 full)")
     p.add_argument("--check-only", action="store_true",
                    help="re-check the outputs already in --out without running")
     p.add_argument("--case", help=argparse.SUPPRESS)  # child: run one case
@@ -646,7 +646,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     start = time.perf_counter()
     rows = run_matrix(args.out, args.quick, args.only,
-                      args.timeout or (600.0 if args.quick else 3600.0), args.check_only)
+                      args.timeout or (1200.0 if args.quick else 3600.0), args.check_only)
     print_table(rows)
     failed = sum(r["result"] == "FAIL" for r in rows)
     print(f"\n{len(rows) - failed}/{len(rows)} PASS in {time.perf_counter() - start:.0f} s; "

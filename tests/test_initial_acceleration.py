@@ -1,7 +1,6 @@
 """Consistent initial accelerations of a constrained system that starts in motion
 (Simulation.initial_accelerations), against closed forms."""
 import numpy as np
-import pytest
 import ufl
 from dolfinx import fem
 from mpi4py import MPI
