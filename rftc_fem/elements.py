@@ -50,7 +50,7 @@ class CellFrame:
 def cell_frame(msh: dmesh.Mesh, rtol: float = 1e-10) -> CellFrame:
     """Check that every cell of a quadrilateral plate mesh has one axis-aligned Jacobian.
 
-    The BFS derivative DOFs are shared between cells correctly only then (DESIGN.md
+    The BFS derivative DOFs are shared between cells correctly only then (docs/design.md
     section 2). Raises MeshNotSupportedError naming what is wrong; all ranks agree.
     """
     comm = msh.comm

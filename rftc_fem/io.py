@@ -1,4 +1,4 @@
-"""Outputs of a run (DESIGN.md section 5): probes CSV, summary JSON, XDMF fields, plots.
+"""Outputs of a run (README, "What a run writes"): probes CSV, summary JSON, XDMF fields, plots.
 
 Every writer flushes as it goes, so a run that stops early still leaves readable files.
 """

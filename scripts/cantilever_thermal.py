@@ -25,7 +25,7 @@
 # mpirun -n 2 python scripts/cantilever_thermal.py --quick --flux coupled
 # ```
 #
-# Outputs (DESIGN.md section 5): probes.csv (P.T0, P.T1, P.w at the free corner P = (l, b)),
+# Outputs (README, "What a run writes"): probes.csv (P.T0, P.T1, P.w at the free corner P = (l, b)),
 # summary.json (with the measured amplitude growth rate), fields.xdmf, temperature.png
 # (Fig. 10a/11a), deflection.png (Fig. 10b/11b).
 from __future__ import annotations

@@ -21,7 +21,7 @@
 # mpirun -n 2 python scripts/clamped_plate_thermal.py --quick -rftc_snes_monitor
 # ```
 #
-# Outputs (DESIGN.md section 5): probes.csv (P.T0, P.T1, P.w at the centre P), summary.json,
+# Outputs (README, "What a run writes"): probes.csv (P.T0, P.T1, P.w at the centre P), summary.json,
 # fields.xdmf (displacement, T0, T1, von Mises), temperature.png (Fig. 7), deflection.png
 # (Fig. 8). The script ends by comparing T0 and T1 at P with the closed forms above.
 from __future__ import annotations

@@ -11,7 +11,7 @@
 # mpirun -n 2 python scripts/heavy_cantilever.py --nx 16 --ny 8 -rftc_snes_monitor
 # ```
 #
-# Outputs (DESIGN.md section 5): probes.csv (P.x, P.z, P.w at the free corner P, energy),
+# Outputs (README, "What a run writes"): probes.csv (P.x, P.z, P.w at the free corner P, energy),
 # summary.json, fields.xdmf (displacement for ParaView's Warp By Vector, von Mises stress),
 # heavy_cantilever.png. The script ends by checking the energy balance K + U - W_g, which
 # generalized-alpha with rho_inf = 1 conserves and with rho_inf < 1 only dissipates.

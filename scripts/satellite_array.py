@@ -21,7 +21,7 @@
 # mpirun -n 2 python scripts/satellite_array.py --quick
 # ```
 #
-# Probes (DESIGN.md section 5): P.w (deflection of the free corner P in the hub's z_c
+# Probes (README, "What a run writes"): P.w (deflection of the free corner P in the hub's z_c
 # direction, Eq. 53), P.T1, hub.vz (centroid velocity along z), hub.wy (angular velocity
 # about y_c), clamp.residual (max |Phi|). Plots like Figs. 13-14 (and Fig. 15 with --study).
 from __future__ import annotations

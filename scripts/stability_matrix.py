@@ -1,7 +1,7 @@
 # # Stability on hard cases (issue 6): a matrix of runs, each checked from its own outputs
 #
 # Every case runs in its own process (`--case NAME`), writes the output contract of
-# DESIGN.md section 5 (summary.json, probes.csv) into `OUT/NAME/`, and the parent reads those
+# the README's "What a run writes" (summary.json, probes.csv) into `OUT/NAME/`, and the parent reads those
 # files back and decides PASS/FAIL with the measured numbers:
 #
 # | group | what | expected |

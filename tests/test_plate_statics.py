@@ -4,7 +4,7 @@ import pytest
 
 
 # Tolerance 0.1 %: the 16x16 BFS discretisation error of the clamped plate is 1e-5 relative
-# (DESIGN.md section 2); the nonlinear model at w/h ~ 1e-3 adds ~1e-6.
+# (docs/design.md, section 2); the nonlinear model at w/h ~ 1e-3 adds ~1e-6.
 @pytest.mark.parametrize("linear", [True, False])
 def test_clamped_square_plate(verification, linear):
     s = verification.main("clamped-plate", nx=16, ny=16, linear=linear)
