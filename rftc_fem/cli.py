@@ -10,6 +10,8 @@ from typing import Sequence
 
 from petsc4py import PETSc
 
+from .checkpoint import Schedule
+
 
 def parser(description: str, script: str, t_end: float | None = None,
            dt: float | None = None) -> argparse.ArgumentParser:
@@ -31,6 +33,12 @@ def parser(description: str, script: str, t_end: float | None = None,
         p.add_argument("--tol", type=float, default=None,
                        help="adaptive step: local error tolerance (m) of [55], --dt is then "
                             "the largest step (default: fixed step)")
+        p.add_argument("--checkpoint-every", type=Schedule.parse, default=None,
+                       metavar="N|Ns", help="write a checkpoint into OUT/checkpoint every N "
+                       "steps (200) or N seconds of wall time (300s)")
+        p.add_argument("--restart", type=Path, default=None, metavar="DIR",
+                       help="continue from the checkpoint in DIR (e.g. OUT/checkpoint of the "
+                            "stopped run; same MPI ranks and arguments, --t-end may change)")
     p.add_argument("--quick", action="store_true", help="CI-sized run (coarse, short)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--log-level", default="WARNING", help="Python logging level")

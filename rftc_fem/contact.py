@@ -295,6 +295,20 @@ class Contact:
         for pair in self._pairs:
             pair.trial = pair.committed
 
+    def state(self) -> dict[str, np.ndarray]:
+        """The committed history of every pair (checkpoint): per slave point its master
+        location, tangential traction, gap, traction and active / slipping flags."""
+        return {f"{k}.{name}": getattr(pair.committed, name)
+                for k, pair in enumerate(self._pairs) for name in _State.__dataclass_fields__}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state` (after ``bind``)."""
+        for k, pair in enumerate(self._pairs):
+            pair.committed = _State(**{name: np.array(state[f"{k}.{name}"])
+                                       for name in _State.__dataclass_fields__})
+            pair.trial = pair.committed
+        self._fill_pressure()
+
     # -- diagnostics -----------------------------------------------------------------
     def pressure(self, name: str) -> fem.Function:
         """Contact pressure (Pa) on plate ``name`` as a slave, cellwise (DG0): the |normal

@@ -246,6 +246,9 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
             shadow.update()  # c_s of the next step from this accepted step (one-step lag)
 
     sim = Simulation(system, integrators, before_step=before, after_step=after, prefix=prefix)
+    if shadow is not None:  # c_s is kept by the after-step hook: checkpointed with the state
+        from .checkpoint import FunctionState
+        sim.state_holders.append(FunctionState(*(th.shadow for th in thermals)))
     after(0.0)
     sat.set_time(0.0)
     before(0.0)

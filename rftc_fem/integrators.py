@@ -130,6 +130,17 @@ class AlphaArrays:
         """Reject the step: q <- q_n."""
         self.q[:] = self.q_n
 
+    def state(self) -> dict[str, np.ndarray]:
+        """History of the last accepted step (checkpoint): q_n, qd_n, qdd_n, a_n of
+        Eqs. (56-58) and the output velocity; q itself is the unknown (saved with it)."""
+        return {"q_n": self.q_n, "v_n": self.v_n, "acc_n": self.acc_n, "a_n": self.a_n,
+                "v": self.v}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state` (the step's own arrays are rebuilt by ``prepare``)."""
+        for key, arr in self.state().items():
+            arr[:] = state[key]
+
 
 class GeneralizedAlpha(AlphaArrays):
     """Generalized-alpha state of one second-order field ``q`` (a Function, the unknown).
@@ -196,3 +207,11 @@ class ThetaMethod:
     def restore(self) -> None:
         """Reject the step."""
         self.p.x.array[:] = self.p_n.x.array
+
+    def state(self) -> dict[str, np.ndarray]:
+        """History of the last accepted step (checkpoint): p_n of Eq. (66)."""
+        return {"p_n": self.p_n.x.array}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state`."""
+        self.p_n.x.array[:] = state["p_n"]

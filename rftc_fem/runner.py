@@ -1,22 +1,30 @@
 """Run a scene with the output contract of DESIGN.md section 5.
 
 ``run_scene`` steps a Simulation and writes, as it goes: ``probes.csv`` (every step),
-``fields.xdmf`` (every ``write_every`` steps), and at the end -- also when the run stops
-early or raises -- ``summary.json`` and the probe plots.
+``fields.xdmf`` (every ``write_every`` steps), with ``--checkpoint-every`` checkpoints in
+``checkpoint/`` (rftc_fem/checkpoint.py), and at the end -- also when the run stops early
+or raises -- ``summary.json`` and the probe plots.
+
+A run restarted from a checkpoint (``--restart DIR``) writes ``probes.csv`` anew: the rows
+saved in the checkpoint (up to its time), then the new ones; its fields go to a new file
+``fields_restart<N>.xdmf`` (N-th restart in the chain) from the checkpoint time on, so the
+fields of the earlier segments stay as they were written.
 """
 from __future__ import annotations
 
+import argparse
 import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
 
+import numpy as np
 from dolfinx import common
 from dolfinx import io as dio
 from mpi4py import MPI
 
-from . import io, profiling
+from . import checkpoint, io, profiling
 from .simulation import Simulation
 
 log = logging.getLogger(__name__)
@@ -46,24 +54,76 @@ class SceneOutput:
     picture: Callable[[float, Path], None] | None = None  # collective: writes a PNG
 
 
+class _OutputState:
+    """The stateful part of run_scene's outputs (checkpoint): the probe rows so far (rank 0)
+    and the number of records made (the XDMF cadence)."""
+
+    def __init__(self, csv: io.ProbeCSV, counter: dict) -> None:
+        self.csv, self.counter = csv, counter
+
+    def state(self) -> dict:
+        rows = np.array(self.csv.rows, dtype=float).reshape(-1, len(self.csv.names))
+        return {"probes": rows, "records": np.int64(self.counter["n"])}
+
+    def set_state(self, state: dict) -> None:
+        for row in state["probes"]:
+            self.csv.write(row[0], row[1:])
+        self.counter["n"] = int(state["records"])
+
+
 def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end: float,
               dt: float, dofs: int, write_every: int = 1, progress: bool = True,
               t0: float = 0.0, extra_summary: Callable[[], dict] | None = None,
-              dt_min: float | None = None, tol: float | None = None) -> dict:
+              dt_min: float | None = None, tol: float | None = None,
+              args: argparse.Namespace | None = None) -> dict:
     """Run ``sim`` from t0 to t_end writing the contract outputs into ``out``; ``dt_min``:
     smallest retried step (``Simulation.run``'s default when None); ``tol``: local error
-    tolerance of the adaptive step ([55]; dt is then the largest step), None: fixed dt."""
+    tolerance of the adaptive step ([55]; dt is then the largest step), None: fixed dt.
+
+    ``args``: the script's parsed command line. Its ``--checkpoint-every`` writes
+    checkpoints into ``out/checkpoint``, ``--restart DIR`` continues from one; its other
+    values identify the run in the checkpoint (a restart must repeat them)."""
     comm = MPI.COMM_WORLD
     out = Path(out)
+    start = time.perf_counter()
+    opts = checkpoint.Options.from_args(args, scene=scene, dt=dt, tol=tol, dt_min=dt_min,
+                                        t0=t0, dofs=int(dofs))
+    stateful = checkpoint.holders(sim)
+    ck = checkpoint.load(opts.restart, comm) if opts.restart is not None else None
+    if ck is not None:  # refused before anything is written
+        checkpoint.check_arguments(ck, opts.arguments)
+        if not t_end > ck.header["t"]:
+            raise checkpoint.CheckpointError(
+                f"--restart {ck.path}: the checkpoint is at t = {ck.header['t']:.6g} s, "
+                f"--t-end {t_end:g} must be later")
+        if ck.header["code_version"] != checkpoint.code_version():
+            log.warning("restart with other code (%s) than the checkpoint's (%s)",
+                        checkpoint.code_version(), ck.header["code_version"])
+        checkpoint.restore(stateful, ck, caller=("output",))
+    restarts = ck.header["restarts"] + 1 if ck is not None else 0
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
     comm.barrier()
     csv = io.ProbeCSV(out / "probes.csv", output.probe_names)
-    start = time.perf_counter()
-    xdmf = dio.XDMFFile(comm, str(out / "fields.xdmf"), "w") if output.plates else None
-    writers = [io.PlateFields(xdmf, p, output.scalars.get(p.name)) for p in output.plates]
     counter = {"n": 0}
-    pending = sorted(output.picture_times) if output.picture is not None else []
+    state = _OutputState(csv, counter)
+    if ck is not None:
+        state.set_state(ck.arrays["output"])
+    fields = f"fields_restart{restarts}.xdmf" if restarts else "fields.xdmf"
+    xdmf = dio.XDMFFile(comm, str(out / fields), "w") if output.plates else None
+    writers = [io.PlateFields(xdmf, p, output.scalars.get(p.name)) for p in output.plates]
+    t_start = ck.header["t"] if ck is not None else t0
+    pending = sorted(p for p in output.picture_times
+                     if ck is None or p > t_start + 1e-9 * max(1.0, abs(t_start))) \
+        if output.picture is not None else []
+    steps0 = sim.stats.steps
+    wall0 = ck.header["wall_time_s"] if ck is not None else 0.0
+    ckwriter = None
+    if opts.every is not None:
+        ckwriter = checkpoint.Writer(out / "checkpoint", opts.every, {
+            "scene": scene, "arguments": opts.arguments, "code_version": checkpoint.code_version(),
+            "probe_names": list(output.probe_names)})
+        stateful["output"] = state
 
     def record(t: float) -> None:
         with common.Timer("~rftc: output"):
@@ -80,20 +140,25 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     def after(t: float) -> None:
         previous_after(t)
         record(t)
+        if ckwriter is not None and ckwriter.due(sim.stats.steps):
+            with common.Timer("~rftc: output"):
+                ckwriter.write(stateful, t, sim.stats.steps, {
+                    "restarts": restarts, "wall_time_s": wall0 + time.perf_counter() - start})
 
     sim.after_step = after
     bar = None
     if progress and comm.rank == 0:
         from tqdm import tqdm
-        bar = tqdm(total=t_end - t0, unit="s", desc=scene,
+        bar = tqdm(total=t_end - t0, initial=t_start - t0, unit="s", desc=scene,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} s "
                               "[{elapsed}<{remaining}]")
     summary: dict = {}
     profiling.start()
     timers0 = profiling.breakdown()
     try:
-        record(t0)
-        stats = sim.run(t0, t_end, dt, dt_min=dt_min, tol=tol,
+        if ck is None:
+            record(t0)
+        stats = sim.run(t0, t_end, dt, dt_min=dt_min, tol=tol, resume=ck is not None,
                         progress=(lambda t: bar.update(t - t0 - bar.n)) if bar else None)
     except Exception as err:  # leave readable outputs and say why
         sim.stats.status = f"stopped: {type(err).__name__}: {err}"
@@ -115,7 +180,14 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                    **output.switches}
         parts = profiling.since(timers0)
         summary["timings_rank0"] = parts
-        summary["step_cost"] = profiling.step_cost(parts, stats.steps, summary["wall_time_s"])
+        summary["step_cost"] = profiling.step_cost(parts, stats.steps - steps0,
+                                                   summary["wall_time_s"])
+        if ck is not None:
+            summary["restart"] = {"from": str(ck.path), "t": t_start, "step": ck.header["step"],
+                                  "restarts": restarts, "wall_time_before_s": wall0,
+                                  "fields": fields}
+        if ckwriter is not None:
+            summary["checkpoints_written"] = ckwriter.written
         if extra_summary is not None:
             summary.update(extra_summary())
         io.write_summary(out / "summary.json", summary)

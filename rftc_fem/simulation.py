@@ -44,12 +44,24 @@ class RunStats:
     error_rejections: int = 0
 
 
+@dataclass
+class LoopState:
+    """Where the time loop stands after an accepted step: time, next step size, accepted
+    steps since the last change of step size (for the growth after ``grow_after``)."""
+
+    t: float
+    h: float
+    good: int = 0
+
+
 class Simulation:
     """Step the coupled system from t0 to t_end.
 
     ``integrators``: GeneralizedAlpha / ThetaMethod states of the unknowns, in the order of
     ``system.unknowns``. ``before_step(t_new)`` updates time-dependent data (loads,
     prescribed motions, Dirichlet values); ``after_step(t)`` records outputs.
+    ``state_holders``: objects with ``state()`` / ``set_state()`` whose state the hooks keep
+    (e.g. the shadow field c_s), checkpointed with the integrators (rftc_fem/checkpoint.py).
     """
 
     def __init__(self, system: MonolithicSystem,
@@ -68,7 +80,27 @@ class Simulation:
         self.before_step = before_step or (lambda t: None)
         self.after_step = after_step or (lambda t: None)
         self.stats = RunStats()
+        self.loop: LoopState | None = None
+        self.state_holders: list = []
         self.comm: MPI.Comm = system.x.getComm().tompi4py()
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Loop state and run counters (checkpoint); integrators hold the fields' history."""
+        loop = self.loop or LoopState(np.nan, np.nan)  # NaN: not started
+        out = {"loop_t": np.float64(loop.t), "loop_h": np.float64(loop.h),
+               "loop_good": np.int64(loop.good)}
+        for name, value in vars(self.stats).items():
+            if name not in ("status", "wall_time_s"):
+                out[f"stats_{name}"] = np.asarray(value)
+        return out
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state`: the next ``run(..., resume=True)`` continues from it."""
+        self.loop = LoopState(float(state["loop_t"]), float(state["loop_h"]),
+                              int(state["loop_good"]))
+        for name, value in vars(self.stats).items():
+            if name not in ("status", "wall_time_s"):
+                setattr(self.stats, name, type(value)(state[f"stats_{name}"]))
 
     def local_error(self) -> float:
         """Largest local error estimate over the second-order integrators and ranks."""
@@ -77,8 +109,14 @@ class Simulation:
 
     def run(self, t0: float, t_end: float, dt: float, dt_min: float | None = None,
             grow_after: int = 4, progress: Callable[[float], None] | None = None,
-            tol: float | None = None) -> RunStats:
-        """Integrate to t_end with target (maximum) step dt; returns the run statistics."""
+            tol: float | None = None, resume: bool = False) -> RunStats:
+        """Integrate to t_end with target (maximum) step dt; returns the run statistics.
+
+        ``resume``: continue from ``self.loop`` (time, step size, growth counter restored
+        by ``set_state``) instead of starting at t0 with dt."""
+        if resume and self.loop is None:
+            raise RuntimeError("Simulation.run(resume=True) without a restored loop state")
+        t0 = self.loop.t if resume else t0
         if not dt > 0:
             raise ValueError(f"dt must be positive, got {dt!r}")
         if tol is not None and not tol > 0:
@@ -89,7 +127,8 @@ class Simulation:
         st = self.stats
         st.status = "running"
         start = time.perf_counter()
-        t, h, good = t0, dt, 0
+        t, h, good = (self.loop.t, self.loop.h, self.loop.good) if resume else (t0, dt, 0)
+        self.loop = LoopState(t, h, good)
         st.t = t
         try:
             while t_end - t > 1e-9 * dt:
@@ -137,12 +176,13 @@ class Simulation:
                 st.steps += 1
                 st.dt_min = min(st.dt_min, h_step)
                 st.dt_max = max(st.dt_max, h_step)
-                self.after_step(t)
-                if progress is not None:
-                    progress(t)
                 good += 1
                 if tol is None and h < dt and good >= grow_after:
                     h, good = min(dt, 2.0 * h), 0
+                self.loop = LoopState(t, h, good)
+                self.after_step(t)
+                if progress is not None:
+                    progress(t)
             else:
                 st.status = "completed"
         except KeyboardInterrupt:

@@ -98,6 +98,18 @@ class HeatIntegrator(ThetaMethod):
         self.r_n.x.array[:] = self.r.x.array
         self._roll_loads()
 
+    def state(self) -> dict[str, np.ndarray]:
+        """p_n, r_n and the load values at t_n (checkpoint)."""
+        loads = {f"load{k}_n": np.asarray(old.value) for k, (_, old) in enumerate(self.loads)}
+        return {**super().state(), "r_n": self.r_n.x.array, **loads}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state`."""
+        super().set_state(state)
+        self.r_n.x.array[:] = state["r_n"]
+        for k, (_, old) in enumerate(self.loads):
+            old.value = state[f"load{k}_n"]
+
 
 class ThermalPlate:
     """Heat model of one plate (Sec. 4) with the RFTC / RFCT / RFC switch.

@@ -115,7 +115,7 @@ def main(args: argparse.Namespace) -> dict:
                   "theta": args.theta})
     summary = run_scene("cantilever_thermal", sim, output, args.out, args.t_end, args.dt,
                         dofs, write_every=args.write_every, progress=not args.no_progress,
-                        tol=args.tol)
+                        tol=args.tol, args=args)
 
     # ## Checks: amplitude growth of P.w, mean deflection against -alpha T1 l^2 / 2
     result = {}

@@ -76,7 +76,8 @@ def main(args: argparse.Namespace) -> dict:
                   "incidence_deg": args.incidence, "rho_inf": args.rho_inf,
                   "theta": args.theta})
     summary = run_scene("clamped_plate_thermal", sim, output, args.out, args.t_end, args.dt,
-                        dofs, write_every=args.write_every, progress=not args.no_progress)
+                        dofs, write_every=args.write_every, progress=not args.no_progress,
+                        args=args)
 
     # ## Checks against the closed forms of the header (valid without emission)
     m, th = plate.material, thermal.material

@@ -123,7 +123,7 @@ def main(args: argparse.Namespace) -> dict:
     summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
                         args.dt, scene.dofs, write_every=max(args.write_every, 1),
                         progress=not args.no_progress, extra_summary=constraint_summary,
-                        tol=args.tol)
+                        tol=args.tol, args=args)
     return comm.bcast(summary, root=0)
 
 

@@ -17,6 +17,7 @@
 # generalized-alpha with rho_inf = 1 conserves and with rho_inf < 1 only dissipates.
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +36,9 @@ from rftc_fem.simulation import Simulation
 
 def main(out: Path = Path("results/heavy_cantilever"), t_end: float = 4.0, dt: float = 0.02,
          nx: int = 16, ny: int = 8, rho_inf: float = 0.6, g: float = 9.81,
-         progress: bool = True) -> dict:
-    """Run the heavy-cantilever scene; return the summary."""
+         progress: bool = True, args: argparse.Namespace | None = None) -> dict:
+    """Run the heavy-cantilever scene; return the summary; ``args``: the command line
+    (checkpoint and restart)."""
     comm = MPI.COMM_WORLD
     L, W = 4.0, 2.0
     mat = PlateMaterial(E=1.93e9, nu=0.3, rho=36.8, thickness=0.01)
@@ -71,7 +73,7 @@ def main(out: Path = Path("results/heavy_cantilever"), t_end: float = 4.0, dt: f
         switches={"model": "nonlinear ANCF plate", "rho_inf": rho_inf, "nx": nx, "ny": ny,
                   "gravity": g})
     summary = run_scene("heavy_cantilever", sim, output, out, t_end, dt, system.size, write_every=5,
-                        progress=progress)
+                        progress=progress, args=args)
 
     # ## Check: static deflection scale and energy balance
     q = m.rho * m.thickness * g
@@ -95,4 +97,4 @@ if __name__ == "__main__":
     args = cli.parse(p)
     cli.apply_quick(p, args, nx=8, ny=4, t_end=0.4)
     main(out=args.out, t_end=args.t_end, dt=args.dt, nx=args.nx, ny=args.ny,
-         rho_inf=args.rho_inf, progress=not args.no_progress)
+         rho_inf=args.rho_inf, progress=not args.no_progress, args=args)

@@ -118,7 +118,7 @@ def run(args: argparse.Namespace, out: Path, scene: str = "satellite_array",
                   "sun_direction": sun.direction})
     summary = run_scene(scene, sat.simulation, output, out, args.t_end, args.dt, sat.dofs,
                         write_every=args.write_every, progress=not args.no_progress,
-                        tol=args.tol)
+                        tol=args.tol, args=args)
     summary["max_constraint_residual"] = _column_max(out, "clamp.residual")
     io.write_summary(out / "summary.json", summary)
     return summary

@@ -22,6 +22,7 @@
 # hub.wy (angular velocity), clamp.residual; plot `tip.png`.
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -63,8 +64,10 @@ def spin_rate(t: float) -> float:
 
 
 def run(out: Path, nx: int = 10, width: float = 0.5, dt: float = 0.01, t_end: float = 30.0,
-        rho_inf: float = 0.8, progress: bool = True, write_every: int = 10) -> dict:
-    """Run the spin-up; probes.csv holds the tip displacement in the rotating frame."""
+        rho_inf: float = 0.8, progress: bool = True, write_every: int = 10,
+        args: argparse.Namespace | None = None) -> dict:
+    """Run the spin-up; probes.csv holds the tip displacement in the rotating frame;
+    ``args``: the command line (checkpoint and restart)."""
     comm = MPI.COMM_WORLD
     plate = Plate(rectangle(comm, LENGTH, width, nx, 1), strip_material(width), name="beam")
     hub = RigidBody("hub", 1.0, [1.0, 1.0, 1.0])
@@ -98,7 +101,7 @@ def run(out: Path, nx: int = 10, width: float = 0.5, dt: float = 0.01, t_end: fl
         plots=[Plot("tip.png", ["tip.w", "tip.u", "hub.wy"], "Spin-up (Simo & Vu-Quoc 1986)",
                     ["tip w, hub frame (m)", "tip u, hub frame (m)", "omega (rad/s)"])])
     return run_scene("spin_up", sim, output, out, t_end, dt, system.size,
-                     write_every=write_every, progress=progress)
+                     write_every=write_every, progress=progress, args=args)
 
 
 if __name__ == "__main__":
@@ -111,6 +114,6 @@ if __name__ == "__main__":
     args = cli.parse(p)
     cli.apply_quick(p, args, t_end=16.0, dt=0.02, nx=6)
     s = run(Path(args.out), args.nx, args.width, args.dt, args.t_end, args.rho_inf,
-            not args.no_progress, args.write_every)
+            not args.no_progress, args.write_every, args)
     if MPI.COMM_WORLD.rank == 0:
         print(f"spin_up: {s['status']}, {s['steps']} steps, {s['wall_time_s']:.1f} s")
