@@ -259,8 +259,8 @@ class Writer:
                 shutil.rmtree(final)
             os.replace(tmp, final)
             _write_atomic(self.directory / LATEST, name + "\n")
-            for old in self.directory.glob("step_*"):
-                if old.name != name:
+            for old in [*self.directory.glob("step_*"), *self.directory.glob(".step_*.tmp")]:
+                if old.name != name:  # older ones, and leftovers of a run killed in a write
                     shutil.rmtree(old)
         comm.barrier()
         self._last = time.perf_counter()

@@ -88,7 +88,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
     start = time.perf_counter()
     opts = checkpoint.Options.from_args(args, scene=scene, dt=dt, tol=tol, dt_min=dt_min,
                                         t0=t0, dofs=int(dofs))
-    stateful = checkpoint.holders(sim)
+    stateful = checkpoint.holders(sim) if opts.every or opts.restart else {}
     ck = checkpoint.load(opts.restart, comm) if opts.restart is not None else None
     if ck is not None:  # refused before anything is written
         checkpoint.check_arguments(ck, opts.arguments)
