@@ -245,3 +245,13 @@ def test_schedule_parses_steps_and_seconds(text, expected):
 def test_schedule_refuses_bad_values(text):
     with pytest.raises(Exception, match="positive number of steps"):
         checkpoint.Schedule.parse(text)
+
+
+def test_wall_time_schedule_follows_the_clock(tmp_path):
+    """``Ns``: due once N seconds of wall time have passed since the last checkpoint."""
+    assert not checkpoint.Writer(tmp_path, checkpoint.Schedule(seconds=3600.0), {}).due(1)
+    writer = checkpoint.Writer(tmp_path, checkpoint.Schedule(seconds=0.05), {})
+    time.sleep(0.06)
+    assert writer.due(1)
+    every = checkpoint.Writer(tmp_path, checkpoint.Schedule(steps=3), {})
+    assert [every.due(n) for n in range(1, 7)] == [False, False, True, False, False, True]
