@@ -93,10 +93,12 @@ def _restart_matches(tmp_path, script: str, args: list[str], ranks: int, t_stop:
     return summary
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_deployment_restart_is_bit_for_bit(tmp_path, ranks):
     """Quick deployment, contact, heat and shadow on: stop after step 7, restart from the
-    checkpoint of step 4, run to step 10."""
+    checkpoint of step 4, run to step 10. On 2 ranks also: a restart on 1 rank or with
+    another argument is refused."""
     summary = _restart_matches(tmp_path, "deploy_array", DEPLOY + _solver(ranks), ranks,
                                t_stop=0.7, stop_every=4, every=5, t_end=1.0)
     b = tmp_path / "b"
@@ -107,8 +109,23 @@ def test_deployment_restart_is_bit_for_bit(tmp_path, ranks):
     _, state = _final_state(b)
     shadow = [v for (r, k), v in state.items() if k.startswith("holder0:")]
     assert any(np.any(s == 0.0) for s in shadow)  # c_s: some nodes in the shadow
+    if ranks == 2:
+        _assert_refused(tmp_path, b / "checkpoint", DEPLOY + _solver(ranks))
 
 
+def _assert_refused(tmp_path, ckdir, args: list[str]) -> None:
+    """A restart on other ranks or with other arguments: one clear line, no --out."""
+    for ranks, extra, words in ((1, [], "2 MPI rank(s), this run has 1"),
+                                (2, ["--theta0", "3"], "arguments differ")):
+        new = tmp_path / f"refused{ranks}"
+        proc = run_script("deploy_array", *args, *extra, "--out", str(new), "--restart",
+                          str(ckdir), ranks=ranks, check=False)
+        assert proc.returncode != 0
+        assert words in proc.stderr
+        assert not new.exists()
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_satellite_restart_with_rejected_steps_is_bit_for_bit(tmp_path, ranks):
     """Quick satellite with rejected and regrown steps: restart from the last checkpoint
@@ -118,22 +135,7 @@ def test_satellite_restart_with_rejected_steps_is_bit_for_bit(tmp_path, ranks):
     assert summary["rejected_steps"] > 0
 
 
-@pytest.mark.mpi
-def test_restart_refuses_other_ranks_or_arguments(tmp_path):
-    """One clear line, nothing written into --out."""
-    b = tmp_path / "b"
-    run_script("deploy_array", *DEPLOY, "--t-end", "0.3", "--checkpoint-every", "2",
-               "--out", str(b), ranks=2)
-    for ranks, extra, words in ((1, [], "2 MPI rank(s), this run has 1"),
-                                (2, ["--theta0", "3"], "arguments differ")):
-        new = tmp_path / f"new{ranks}"
-        proc = run_script("deploy_array", *DEPLOY, *extra, "--out", str(new), "--restart",
-                          str(b / "checkpoint"), ranks=ranks, check=False)
-        assert proc.returncode != 0
-        assert words in proc.stderr
-        assert not new.exists()
-
-
+@pytest.mark.slow
 def test_sigkill_leaves_a_loadable_checkpoint(tmp_path):
     """A run killed (SIGKILL) while it writes checkpoints every step: the last complete one
     loads, and a restart from it matches the uninterrupted run."""
