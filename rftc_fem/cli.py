@@ -34,6 +34,8 @@ from typing import Callable, NoReturn, Sequence
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from .checkpoint import CheckpointError, Schedule
+
 EXIT_OK, EXIT_CHECK, EXIT_USAGE, EXIT_SOLVE, EXIT_ERROR = 0, 1, 2, 3, 4
 
 PETSC_PREFIX = "rftc_"
@@ -128,6 +130,12 @@ def parser(description: str, script: str, t_end: float | None = None,
         p.add_argument("--tol", type=positive, default=None,
                        help="adaptive step: local error tolerance (m) of [55], --dt is then "
                             "the largest step (default: fixed step)")
+        p.add_argument("--checkpoint-every", type=Schedule.parse, default=None,
+                       metavar="N|Ns", help="write a checkpoint into OUT/checkpoint every N "
+                       "steps (200) or N seconds of wall time (300s)")
+        p.add_argument("--restart", type=Path, default=None, metavar="DIR",
+                       help="continue from the checkpoint in DIR (e.g. OUT/checkpoint of the "
+                            "stopped run; same MPI ranks and arguments, --t-end may change)")
     p.add_argument("--quick", action="store_true", help="CI-sized run (coarse, short)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--log-level", default="WARNING",
@@ -164,7 +172,13 @@ def parse(p: argparse.ArgumentParser, argv: Sequence[str] | None = None,
     if check is not None:
         check(args)
     if getattr(args, "_run_directory", False):
-        claim_directory(Path(args.out), args.overwrite)
+        restart = getattr(args, "restart", None)
+        if restart is not None and Path(args.out).resolve() in Path(restart).resolve().parents:
+            if args.overwrite:   # continuing a run in its own directory
+                raise UsageError(f"--overwrite would delete the checkpoint {restart} to "
+                                 "restart from")
+        else:
+            claim_directory(Path(args.out), args.overwrite)
     if petsc:
         PETSc.Options().insertString(" ".join(shlex.quote(a) for a in petsc))
     # force: FFCx 0.5 configures the root logger when it is imported
@@ -317,7 +331,7 @@ def main(body: Callable[[], dict | None], comm: MPI.Comm = MPI.COMM_WORLD) -> No
         check_petsc_options_used()
     except SystemExit:
         raise
-    except UsageError as err:
+    except (UsageError, CheckpointError) as err:
         _finish(comm, EXIT_USAGE, f"error: {err}", collective=True)
     except CheckFailed as err:
         _finish(comm, EXIT_CHECK, f"check failed: {err}", collective=True)

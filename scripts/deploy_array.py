@@ -134,7 +134,7 @@ def main(args: argparse.Namespace) -> dict:
     summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
                         args.dt, scene.dofs, write_every=args.write_every,
                         progress=not args.no_progress, extra_summary=constraint_summary,
-                        tol=args.tol)
+                        tol=args.tol, args=args)
     return comm.bcast(summary, root=0)
 
 
