@@ -128,7 +128,11 @@ def main() -> None:
     p.add_argument("--quick", action="store_true", help="2x2 cells, dt = 0.1, Q1, 1 s")
     p.add_argument("--out", default="results/bench_contact")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
-    args = p.parse_args()
+    args, rest = p.parse_known_args()
+    if rest:   # the project's one-line refusal (rftc_fem.cli is the baseline's in a worker)
+        print(f"{Path(sys.argv[0]).name}: error: unrecognized argument {rest[0]!r}",
+              file=sys.stderr)
+        sys.exit(2)
     if args.worker:
         worker(args)
         return
