@@ -31,7 +31,8 @@ class GlobalTerm(Protocol):
 
     ``size`` unknowns, replicated on every rank; ``bind`` gives the term its first global
     index and the field index maps. ``contribute`` returns, for the entries this rank
-    computes, residual rows (global index, value) and Jacobian blocks (rows, cols, dense).
+    computes, residual rows (global index, value) and Jacobian blocks (rows, cols, dense);
+    a block with (n, 1) rows and columns and (n, 1, 1) values is a batch of n entries.
     ``pattern`` lists the (rows, cols) blocks it may fill; ``prescribed`` the global rows
     held fixed (value already set by ``set_time``).
     """
@@ -282,9 +283,11 @@ class MonolithicSystem:
                 for term in self.terms:
                     _, blocks = term.contribute(jacobian=True)
                     for rows, cols, vals in blocks:
-                        P.setValues(np.asarray(rows, PETSc.IntType),
-                                    np.asarray(cols, PETSc.IntType),
-                                    np.ascontiguousarray(vals), PETSc.InsertMode.ADD)
+                        # 2-d rows/cols: a batch of small blocks (rows[k], cols[k], vals[k])
+                        add = P.setValuesRCV if np.ndim(rows) == 2 else P.setValues
+                        add(np.ascontiguousarray(rows, PETSc.IntType),
+                            np.ascontiguousarray(cols, PETSc.IntType),
+                            np.ascontiguousarray(vals), PETSc.InsertMode.ADD)
                 P.assemble()
                 P.zeroRows(self._prescribed_rows(), diag=1.0)
             if A is not P:

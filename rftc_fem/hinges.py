@@ -34,7 +34,7 @@ import numpy as np
 from mpi4py import MPI
 
 from .elements import vertex_dofs
-from .joints import Clamp, Multipliers, RigidBodyTerm
+from .joints import Clamp, Multipliers, RigidBodyTerm, _entries
 from .plate import Plate
 
 SLOT_COLUMN = {"r": 0, "r_x": 1, "r_y": 2, "r_xy": 3}
@@ -130,11 +130,11 @@ class LinearConstraints(Multipliers):
             res.append((self.offset + np.arange(self.size), -s * self.g))
         if not jacobian:
             return res, []
-        blocks = []
-        for rq, rl, c in zip(self._rows_q, self._rows_l, self._coef):
-            blocks.append(([rq], [rl], np.array([[s * c]])))
-            blocks.append(([rl], [rq], np.array([[s * c]])))
-        return res, blocks
+        if not len(self._dof):
+            return res, []
+        return res, [_entries(np.concatenate([self._rows_q, self._rows_l]),
+                              np.concatenate([self._rows_l, self._rows_q]),
+                              np.tile(s * self._coef, 2))]
 
     # -- diagnostics --------------------------------------------------------------------
     def residual(self) -> np.ndarray:

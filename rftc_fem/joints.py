@@ -48,13 +48,26 @@ class RigidBodyTerm:
         return [(self.rows, self.rows)] if self._rank0 else []
 
     def contribute(self, jacobian: bool):
-        if not self._rank0:
+        """Equations of motion and their Jacobian; nothing for a fully prescribed body (its
+        rows are replaced by the identity) and no Jacobian columns of prescribed
+        coordinates (their corrections vanish)."""
+        free = self.body.free()
+        if not self._rank0 or len(free) == 0:
             return [], []
         res = [(self.rows, self.body.residual())]
-        return res, ([(self.rows, self.rows, self.body.jacobian())] if jacobian else [])
+        if not jacobian:
+            return res, []
+        return res, [(self.rows, self.offset + free, self.body.jacobian(free))]
 
     def prescribed(self) -> np.ndarray:
         return self.offset + np.array(sorted(self.body.prescribed), dtype=np.int64)
+
+
+def _entries(rows: np.ndarray, cols: np.ndarray, values: np.ndarray):
+    """Scattered single entries (rows[k], cols[k], values[k]) as one Jacobian block of
+    the bordered matrix: (n, 1) rows and columns, (n, 1, 1) values (one PETSc call)."""
+    return (np.asarray(rows, np.int64)[:, None], np.asarray(cols, np.int64)[:, None],
+            np.asarray(values, float)[:, None, None])
 
 
 class Multipliers:
@@ -128,22 +141,29 @@ class Clamp(Multipliers):
         diag_l = [(np.array([rl]), np.array([rq])) for rq, rl in zip(self._rows_q, self._rows_l)]
         return diag_q + diag_l + [(self._rows_l, b), (b, self._rows_l), (b[3:], b[3:])]
 
-    def _kinematics(self):
+    def _kinematics(self, second: bool = False):
+        """(A d')_c of each row, its theta-derivatives (n, 3) and, with ``second``, the
+        second derivatives (n, 3, 3)."""
         th = self.body.body.q[3:]
         frame = self.body.body.frame
         A = frame.matrix(th)
-        dA, ddA = frame.derivatives(th)
-        idx = np.arange(len(self.dofs))
-        target = np.einsum("nij,nj->ni", np.broadcast_to(A, (len(idx), 3, 3)), self.d_body)
-        g = target[idx, self.comp]                                        # (A d')_c
-        dg = np.einsum("kij,nj->nki", dA, self.d_body)[idx, :, self.comp]  # (n, 3)
-        ddg = np.einsum("klij,nj->nkli", ddA, self.d_body)[idx, :, :, self.comp]  # (n, 3, 3)
+        g = np.einsum("nj,nj->n", A[self.comp], self.d_body)
+        if second:
+            dA, ddA = frame.derivatives(th)
+        else:
+            dA = frame.first_derivatives(th)
+        dg = np.einsum("knj,nj->nk", dA[:, self.comp], self.d_body)
+        if not second:
+            return g, dg, None
+        ddg = np.einsum("klnj,nj->nkl", ddA[:, :, self.comp], self.d_body)
         return g, dg, ddg
 
     def residual_rows(self) -> np.ndarray:
         """Phi (unscaled) of the owned constraints."""
+        return self._phi(self._kinematics()[0])
+
+    def _phi(self, g: np.ndarray) -> np.ndarray:
         q = self.plate.r.x.array[self.dofs]
-        g, _, _ = self._kinematics()
         rc = self.body.body.q[:3][self.comp]
         return q - self.is_pos * rc - g
 
@@ -152,9 +172,9 @@ class Clamp(Multipliers):
             return [], []
         s = self.scale
         lam = self.lam[self.start:self.start + len(self.dofs)]
-        g, dg, ddg = self._kinematics()
+        g, dg, ddg = self._kinematics(second=jacobian)
         b = self.body.rows
-        phi = self.residual_rows()
+        phi = self._phi(g)
         body_r = np.zeros(6)
         np.add.at(body_r, self.comp, -s * lam * self.is_pos)
         body_r[3:] = -s * (lam @ dg)
@@ -162,10 +182,8 @@ class Clamp(Multipliers):
         if not jacobian:
             return res, []
         n = len(self.dofs)
-        blocks = []
-        for rq, rl in zip(self._rows_q, self._rows_l):
-            blocks.append(([rq], [rl], np.array([[s]])))
-            blocks.append(([rl], [rq], np.array([[s]])))
+        blocks = [_entries(np.concatenate([self._rows_q, self._rows_l]),
+                           np.concatenate([self._rows_l, self._rows_q]), np.full(2 * n, s))]
         Jlb = np.zeros((n, 6))
         Jlb[np.arange(n), self.comp] = -s * self.is_pos
         Jlb[:, 3:] = -s * dg

@@ -1,16 +1,35 @@
 """Newton's method on a MonolithicSystem through PETSc SNES (Eqs. 70-74).
 
-Defaults: Newton with no line search, a direct LU solve (MUMPS), convergence when the
-correction is small relative to the state (``-snes_stol``, the incremental criterion of
-Eq. 74) or the residual has dropped by ``-snes_rtol``. Every ``-<prefix>snes_*``,
-``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command line overrides these.
+Defaults: Newton with no line search and a direct LU solve (MUMPS). Convergence (Eq. 74),
+checked by :meth:`NewtonSolver._converged`:
+
+- the residual has reached its **round-off floor**: ||F|| <= ``floor_factor`` * eps *
+  || |J| |x| ||, the size of the rounding error made when F is summed from terms J_ij x_j
+  (internal forces, inertia, constraint rows) -- below it an iteration only polishes
+  round-off;
+- or the correction is small relative to the state (``-snes_stol``, the incremental
+  criterion of Eq. 74), or the residual has dropped by ``-snes_rtol``, or below a
+  user-given ``-snes_atol`` (none by default).
+
+**Modified Newton** (``jacobian_reuse``, on by default): the Jacobian and its factorization
+are kept, within a step and across steps, as long as the residual contracts at a rate
+||F_k|| / ||F_{k-1}|| <= ``max_rate``; a worse rate, a call of :meth:`request_refresh` (the
+step size or a contact active set changed) or a solve that fails with a kept Jacobian
+(then redone from the same start with full Newton) brings a fresh one. With a kept
+Jacobian the step criterion uses the error estimate r/(1-r) ||dx|| instead of ||dx||.
+
+Every ``-<prefix>snes_*``, ``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command
+line overrides the defaults, and ``-<prefix>jacobian_reuse``, ``-<prefix>jacobian_max_rate``,
+``-<prefix>floor_factor`` set the strategy.
 """
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from .assembly import MonolithicSystem
@@ -21,7 +40,6 @@ DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "basic",
     "snes_rtol": 1e-10,
-    "snes_atol": 1e-9,
     "snes_stol": 1e-10,
     "snes_max_it": 25,
     "ksp_type": "preonly",
@@ -30,6 +48,15 @@ DEFAULT_OPTIONS = {
     # saddle-point systems (Lagrange multipliers) delay pivots: give MUMPS room for them
     "mat_mumps_icntl_14": 200,
 }
+
+# Strategy defaults (see the module docstring); FLOOR_FACTOR: rounding errors of a sum of
+# terms grow like sqrt(number of terms) in practice, so a few times eps |J| |x| is reached
+# by every converged iteration (measured in docs/benchmarks.md) while full Newton's last,
+# round-off polishing iteration is skipped
+JACOBIAN_REUSE = True
+MAX_RATE = 0.9
+FLOOR_FACTOR = 1.0
+_EPS = float(np.finfo(float).eps)
 
 
 @dataclass
@@ -40,13 +67,19 @@ class NewtonReport:
     iterations: int
     reason: str
     residual_norms: list[float] = field(default_factory=list)
+    jacobians: int = 0
 
 
 class NewtonSolver:
-    """SNES on a MonolithicSystem, configured from ``DEFAULT_OPTIONS`` and the command line."""
+    """SNES on a MonolithicSystem, configured from ``DEFAULT_OPTIONS`` and the command line.
+
+    ``jacobian_reuse``/``max_rate``/``floor_factor``: the strategy of the module docstring
+    (None: the command-line option, else the module default).
+    """
 
     def __init__(self, system: MonolithicSystem, prefix: str = "rftc_",
-                 options: dict | None = None) -> None:
+                 options: dict | None = None, jacobian_reuse: bool | None = None,
+                 max_rate: float | None = None, floor_factor: float | None = None) -> None:
         self.system = system
         self.prefix = prefix
         opts = PETSc.Options()
@@ -55,36 +88,184 @@ class NewtonSolver:
         for key, value in {**DEFAULT_OPTIONS, **(options or {})}.items():
             if not opts.hasName(prefix + key):
                 opts[prefix + key] = value
+        self.jacobian_reuse = bool(opts.getBool(prefix + "jacobian_reuse", JACOBIAN_REUSE)) \
+            if jacobian_reuse is None else bool(jacobian_reuse)
+        self.max_rate = float(opts.getReal(prefix + "jacobian_max_rate", MAX_RATE)) \
+            if max_rate is None else float(max_rate)
+        self.floor_factor = float(opts.getReal(prefix + "floor_factor", FLOOR_FACTOR)) \
+            if floor_factor is None else float(floor_factor)
+        if not 0.0 < self.max_rate < 1.0:
+            raise ValueError(f"jacobian_max_rate must lie in (0, 1), got {self.max_rate!r}")
+        if not self.floor_factor >= 0.0:
+            raise ValueError(f"floor_factor must be >= 0, got {self.floor_factor!r}")
         comm = system.x.getComm()
+        self._comm = comm.tompi4py()
         self.snes = PETSc.SNES().create(comm)
         self.snes.setOptionsPrefix(prefix)
         self.snes.setFunction(system.residual, system.b)
-        self.snes.setJacobian(system.jacobian, system.A)
+        self.snes.setJacobian(self._jacobian, system.A)
         self.snes.setConvergenceHistory(length=200, reset=True)
         self.snes.setFromOptions()
         self.snes.getKSP().setFromOptions()
+        self.snes.setConvergenceTest(self._converged)
         self.snes.setErrorIfNotConverged(False)
         self.total_iterations = 0
+        self.total_jacobians = 0
+        self._abs_x = system.A.createVecRight()
+        self._abs_b = system.A.createVecLeft()
+        self._have_jacobian = False   # a factorized Jacobian exists (kept across solves)
+        self._refresh = True          # the next Jacobian request assembles
+        self._fresh = False           # the Jacobian used in this iteration is the current one
+        self._stale_used = False      # this solve used a kept Jacobian
+        self._rate = 0.0              # last contraction rate ||F_k|| / ||F_{k-1}||
+        self._fnorms: list[float] = []
+        self._iteration_cost = [0.0, 0.0]  # wall time of an iteration: fresh, kept Jacobian
+        self._t_last = 0.0
+        self._jacs = 0
+        self.floor = 0.0
 
+    # -- strategy -------------------------------------------------------------------------
+    def request_refresh(self) -> None:
+        """Assemble and factorize a fresh Jacobian at the next Newton iteration (call when
+        the system changed discontinuously: step size, contact active set, ...)."""
+        self._refresh = True
+
+    def _jacobian(self, snes, x: PETSc.Vec, J: PETSc.Mat, P: PETSc.Mat) -> None:
+        """SNES Jacobian callback: assemble, or keep the factorized one (P untouched, so
+        PETSc's PCSetUp keeps its factorization)."""
+        if self.jacobian_reuse and self._have_jacobian and not self._refresh and \
+                not self._worth_refreshing(snes.getIterationNumber()):
+            self._fresh = False
+            self._stale_used = True
+            return
+        self.system.jacobian(snes, x, J, P)
+        self._have_jacobian, self._refresh, self._fresh = True, False, True
+        self._jacs += 1
+        self.floor = self._round_off_floor(x, P)
+
+    def _worth_refreshing(self, its: int) -> bool:
+        """Refresh when the kept Jacobian's iterations to the target, at the last rate r,
+        cost more than a refresh and the ~2 Newton iterations that then remain."""
+        if its == 0:
+            return False  # the first iteration measures the kept Jacobian's rate
+        r = self._rate
+        if r >= self.max_rate:
+            return True
+        target = max(self._target(), _EPS * self._fnorms[0])
+        remaining = np.log(max(self._fnorms[-1] / target, 1.0)) / np.log(1.0 / max(r, 1e-300))
+        t_fresh, t_kept = self._iteration_cost
+        ratio = min(max((t_fresh - t_kept) / t_kept, 1.0), 100.0) \
+            if t_fresh > 0 and t_kept > 0 else 4.0
+        # wall times differ between ranks: every rank takes the same decision
+        return self._comm.allreduce(bool(remaining > ratio + 2.0), op=MPI.LOR)
+
+    def _target(self) -> float:
+        """The residual norm that ends the solve (floor, atol, rtol criteria)."""
+        rtol, atol, _, _ = self.snes.getTolerances()
+        return max(atol, self.floor_factor * self.floor, rtol * self._fnorms[0])
+
+    def _round_off_floor(self, x: PETSc.Vec, A: PETSc.Mat) -> float:
+        """eps || |A| |x| ||_2: the rounding error of a residual summed from terms A_ij x_j."""
+        ai, aj, av = A.getValuesCSR()
+        xg = _gathered_abs(x, self._abs_x)
+        rows = np.repeat(np.arange(len(ai) - 1), np.diff(ai))
+        ax = np.bincount(rows, weights=np.abs(av) * xg[aj], minlength=len(ai) - 1)
+        self._abs_b.getArray(readonly=False)[:] = ax
+        return _EPS * self._abs_b.norm()
+
+    def _converged(self, snes, its: int, norms) -> int:
+        """SNES convergence test: floor, rtol, atol, stol (Eq. 74), max_it, NaN."""
+        xnorm, ynorm, fnorm = (float(v) for v in norms)
+        R = PETSc.SNES.ConvergedReason
+        rtol, atol, stol, max_it = snes.getTolerances()
+        if not np.isfinite(fnorm):
+            return R.DIVERGED_FNORM_NAN
+        rate = 0.0
+        now = time.perf_counter()
+        if its == 0:
+            self._fnorms = [fnorm]
+        else:
+            k = 0 if self._fresh else 1  # running mean of an iteration's wall time
+            c = self._iteration_cost
+            c[k] = now - self._t_last if c[k] == 0 else 0.8 * c[k] + 0.2 * (now - self._t_last)
+            prev = self._fnorms[-1]
+            rate = fnorm / prev if prev > 0 else 0.0
+            self._fnorms.append(fnorm)
+        self._t_last = now
+        floor = self.floor_factor * self.floor
+        if fnorm <= atol or fnorm <= floor:  # at the floor a rate measures round-off only
+            return R.CONVERGED_FNORM_ABS
+        if its == 0:
+            return R.ITERATING
+        self._rate = rate
+        if fnorm <= rtol * self._fnorms[0]:
+            return R.CONVERGED_FNORM_RELATIVE
+        err = ynorm if self._fresh else (ynorm * rate / (1.0 - rate) if rate < 1.0 else np.inf)
+        if err < stol * xnorm:
+            return R.CONVERGED_SNORM_RELATIVE
+        if its >= max_it:
+            return R.DIVERGED_MAX_IT
+        return R.ITERATING
+
+    # -- solve ----------------------------------------------------------------------------
     def solve(self) -> NewtonReport:
         """Solve from the current state of the unknowns; leave the result in them."""
         system = self.system
         system.apply_bcs()
         system.gather(system.x)
+        self._jacs = 0
+        self._stale_used = False
+        start = system.x.copy() if self.jacobian_reuse else None
+        its, reason, hist = self._snes_solve()
+        if reason <= 0 and self._stale_used:
+            log.info("Newton with a kept Jacobian failed (%s): full Newton from the start",
+                     _REASONS.get(reason, reason))
+            start.copy(system.x)
+            self._refresh = True
+            self._stale_used = False
+            keep_reuse, self.jacobian_reuse = self.jacobian_reuse, False
+            try:
+                its2, reason, hist = self._snes_solve()
+            finally:
+                self.jacobian_reuse = keep_reuse
+            its += its2
+        if start is not None:
+            start.destroy()
+        self.total_iterations += its
+        self.total_jacobians += self._jacs
+        converged = reason > 0 and all(np.isfinite(hist))
+        if converged:
+            system.scatter(system.x)
+        else:
+            self._refresh = True  # the caller retries with another step: a fresh Jacobian
+        return NewtonReport(converged, its, _REASONS.get(reason, str(reason)), hist, self._jacs)
+
+    def _snes_solve(self) -> tuple[int, int, list[float]]:
+        """One SNES solve from system.x: (iterations, reason, residual norms)."""
         try:
-            self.snes.solve(None, system.x)
+            self.snes.solve(None, self.system.x)
             reason = self.snes.getConvergedReason()
         except PETSc.Error as err:  # e.g. a zero pivot in the factorization
             log.warning("SNES raised %s", err)
             reason = -100
+            self._have_jacobian = False
         its = self.snes.getIterationNumber()
-        self.total_iterations += its
         hist = [float(v) for v in self.snes.getConvergenceHistory()[0][: its + 1]]
-        converged = reason > 0 and all(np.isfinite(hist))
-        if converged:
-            system.scatter(system.x)
-        name = _REASONS.get(reason, str(reason))
-        return NewtonReport(converged, its, name, hist)
+        return its, reason, hist
+
+
+def _gathered_abs(x: PETSc.Vec, out: PETSc.Vec) -> np.ndarray:
+    """|x| on every rank (all global entries): the columns of this rank's matrix rows."""
+    x.copy(out)
+    out.abs()
+    if x.getComm().getSize() == 1:
+        return out.getArray(readonly=True).copy()
+    scatter, full = PETSc.Scatter.toAll(out)
+    scatter.scatter(out, full, PETSc.InsertMode.INSERT, PETSc.ScatterMode.FORWARD)
+    values = full.getArray(readonly=True).copy()
+    scatter.destroy()
+    full.destroy()
+    return values
 
 
 _REASONS = {getattr(PETSc.SNES.ConvergedReason, k): k for k in dir(PETSc.SNES.ConvergedReason)

@@ -52,6 +52,12 @@ class CardanFrame:
         R = self.rotations(theta)
         return R[0][0] @ R[1][0] @ R[2][0]
 
+    def first_derivatives(self, theta) -> np.ndarray:
+        """dA[k] = dA/dtheta_k (3, 3, 3)."""
+        R = self.rotations(theta)
+        return np.stack([(R[0][1] if k == 0 else R[0][0]) @ (R[1][1] if k == 1 else R[1][0])
+                         @ (R[2][1] if k == 2 else R[2][0]) for k in range(3)])
+
     def derivatives(self, theta):
         """dA[k] = dA/dtheta_k (3, 3, 3) and ddA[k, l] (3, 3, 3, 3)."""
         R = self.rotations(theta)
@@ -172,14 +178,20 @@ class RigidBody:
     def residual(self) -> np.ndarray:
         return self.residual_of(self.q).real
 
-    def jacobian(self) -> np.ndarray:
-        """d(residual)/dq by complex-step differentiation (exact to round-off)."""
+    def free(self) -> np.ndarray:
+        """Indices of the coordinates that are not prescribed."""
+        return np.array([k for k in range(6) if k not in self.prescribed], dtype=np.int64)
+
+    def jacobian(self, columns: Sequence[int] | None = None) -> np.ndarray:
+        """d(residual)/dq[columns] (default all 6) by complex-step differentiation (exact
+        to round-off): (6, len(columns))."""
         h = 1e-30
-        Jm = np.zeros((6, 6))
-        for k in range(6):
+        cols = range(6) if columns is None else columns
+        Jm = np.zeros((6, len(cols)))
+        for j, k in enumerate(cols):
             qc = self.q.astype(complex)
             qc[k] += 1j * h
-            Jm[:, k] = self.residual_of(qc).imag / h
+            Jm[:, j] = self.residual_of(qc).imag / h
         return Jm
 
     # -- diagnostics --------------------------------------------------------------------

@@ -90,6 +90,7 @@ class Simulation:
         st.status = "running"
         start = time.perf_counter()
         t, h, good = t0, dt, 0
+        h_solved = None
         st.t = t
         try:
             while t_end - t > 1e-9 * dt:
@@ -99,6 +100,10 @@ class Simulation:
                 for it in self.integrators:
                     it.prepare(h_step)
                 self.before_step(t + h_step)
+                if h_step != h_solved:  # the Jacobian's inertia scales with 1/h^2
+                    for newton in self.stages:
+                        newton.request_refresh()
+                    h_solved = h_step
                 for newton in self.stages:
                     with common.Timer("~rftc: newton"):
                         rep = newton.solve()
