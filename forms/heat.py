@@ -98,13 +98,19 @@ def view_factor(cos_alpha):
     return ufl.max_value(cos_alpha, 0.0)
 
 
-def surface_fluxes(T0, T1, h, mat: ThermalMaterial, xi_top, xi_bottom, solar_flux,
+def surface_fluxes(T0, T1, h, mat, xi_top, xi_bottom, solar_flux,
                    shadow=1.0, prescribed_top=0.0, prescribed_bottom=0.0,
-                   ambient_temperature=0.0):
-    """(q^+, q^-): absorbed solar + prescribed flux - emission (Eq. 36), W/m^2 into the plate."""
+                   ambient_temperature=0.0, emission: bool | None = None):
+    """(q^+, q^-): absorbed solar + prescribed flux - emission (Eq. 36), W/m^2 into the plate.
+
+    ``mat``: a ThermalMaterial or an object with its attribute names holding UFL constants;
+    ``emission``: whether the faces emit (None: from ``mat``'s float emissivities).
+    """
     q_top = shadow * mat.absorptivity_top * xi_top * solar_flux + prescribed_top
     q_bot = shadow * mat.absorptivity_bottom * xi_bottom * solar_flux + prescribed_bottom
-    if mat.emissivity_top > 0.0 or mat.emissivity_bottom > 0.0:
+    if emission is None:
+        emission = mat.emissivity_top > 0.0 or mat.emissivity_bottom > 0.0
+    if emission:
         Tp, Tm = surface_temperatures(T0, T1, h, mat.reference_temperature)
         Ta4 = ambient_temperature**4
         q_top = q_top - STEFAN_BOLTZMANN * mat.emissivity_top * (Tp**4 - Ta4)

@@ -271,15 +271,13 @@ class MonolithicSystem:
     def jacobian(self, snes, x: PETSc.Vec, A: PETSc.Mat, P: PETSc.Mat) -> None:
         """SNES Jacobian callback: exact block Jacobian, identity on BC rows."""
         with common.Timer("~rftc: assemble jacobian"):
-            if not self.terms:
-                self.scatter(x)
+            self.scatter(x)
+            with common.Timer("~rftc: jacobian kernels"):  # DOLFINx's share (profiling.py)
                 if self._single:
                     compat.assemble_matrix_into(P, self.J[0][0], self.bcs)
                 else:
-                    compat.assemble_matrix_block(P, self.J, self.bcs)
-            else:
-                self.scatter(x)
-                compat.assemble_matrix_block(P, self.J, self.bcs, final=False)
+                    compat.assemble_matrix_block(P, self.J, self.bcs, final=not self.terms)
+            if self.terms:
                 for term in self.terms:
                     _, blocks = term.contribute(jacobian=True)
                     for rows, cols, vals in blocks:

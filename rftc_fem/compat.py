@@ -4,6 +4,12 @@ The rest of rftc-fem imports these names and never looks at a version number.
 """
 from __future__ import annotations
 
+import functools
+import os
+import shlex
+import subprocess
+import sysconfig
+
 import numpy as np
 import basix
 import dolfinx
@@ -126,8 +132,10 @@ def cells_of_points(mesh: dolfinx.mesh.Mesh, points: np.ndarray) -> np.ndarray:
 
 
 def expression(expr, points: np.ndarray) -> fem.Expression:
-    """Compiled UFL expression evaluated at reference ``points``."""
-    return fem.Expression(expr, points)
+    """Compiled UFL expression evaluated at reference ``points`` (C flags as :func:`form`)."""
+    if _LEGACY:
+        return fem.Expression(expr, points, jit_params=_jit(None))
+    return fem.Expression(expr, points, jit_options=_jit(None))
 
 
 def eval_expression(e: fem.Expression, mesh: dolfinx.mesh.Mesh, cells: np.ndarray) -> np.ndarray:
@@ -142,14 +150,51 @@ def xdmf_write_function(xdmf, u: fem.Function, t: float) -> None:
     xdmf.write_function(u, t)
 
 
+@functools.lru_cache(maxsize=None)
+def _host_march() -> str | None:
+    """The C compiler's name of this CPU (what -march=native means here), or None."""
+    cc = (sysconfig.get_config_var("CC") or "cc").split()[0]
+    try:
+        out = subprocess.run([cc, "-march=native", "-Q", "--help=target"], capture_output=True,
+                             text=True, timeout=60).stdout
+    except (OSError, subprocess.SubprocessError):
+        return None
+    for line in out.splitlines():
+        words = line.split()
+        if len(words) == 2 and words[0] == "-march=":
+            return words[1]
+    return None
+
+
+def jit_compile_args() -> list[str]:
+    """C flags of the FFCx kernels: ``-O3 -march=<this CPU> -g0``.
+
+    The CPU is named (e.g. ``-march=znver2``), not ``native``: the flags are part of FFCx's
+    cache key, so a cache shared by different CPUs never hands out a kernel built for
+    another. IEEE semantics are kept (GCC may contract a*b+c into an FMA, one rounding
+    instead of two); ``RFTC_JIT_CFLAGS`` replaces the flags, e.g. with ``-ffast-math``
+    added as an opt-in (its effect: docs/benchmarks.md).
+    """
+    env = os.environ.get("RFTC_JIT_CFLAGS")
+    if env is not None:
+        return shlex.split(env)
+    march = _host_march()
+    return ["-O3"] + ([f"-march={march}"] if march else []) + ["-g0"]
+
+
+def _jit(jit: dict | None) -> dict:
+    return {"cffi_extra_compile_args": jit_compile_args(), **(jit or {})}
+
+
 def form(f, options: dict | None = None, jit: dict | None = None):
     """Compile a UFL form (or nested list of forms); None entries stay None.
 
-    ``options`` go to FFCx, ``jit`` to the C compilation (DOLFINx renamed both keywords).
+    ``options`` go to FFCx, ``jit`` to the C compilation (DOLFINx renamed both keywords;
+    the C flags default to :func:`jit_compile_args`).
     """
     if _LEGACY:
-        return fem.form(f, form_compiler_params=dict(options or {}), jit_params=dict(jit or {}))
-    return fem.form(f, form_compiler_options=dict(options or {}), jit_options=dict(jit or {}))
+        return fem.form(f, form_compiler_params=dict(options or {}), jit_params=_jit(jit))
+    return fem.form(f, form_compiler_options=dict(options or {}), jit_options=_jit(jit))
 
 
 def create_matrix_block(J):

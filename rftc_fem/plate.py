@@ -5,6 +5,8 @@ its configuration r(x, y) is the BFS^3 field of Eq. (1)-(2).
 """
 from __future__ import annotations
 
+import dataclasses
+from types import SimpleNamespace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -41,6 +43,12 @@ def rectangle(comm: MPI.Comm, length: float, width: float, nx: int, ny: int,
                                   dmesh.CellType.quadrilateral)
 
 
+def material_constants(msh: dmesh.Mesh, material) -> SimpleNamespace:
+    """A ``fem.Constant`` on ``msh`` per (float) field of a material dataclass, same names."""
+    return SimpleNamespace(**{f.name: fem.Constant(msh, float(getattr(material, f.name)))
+                              for f in dataclasses.fields(material)})
+
+
 class Plate:
     """An ANCF plate body.
 
@@ -64,8 +72,11 @@ class Plate:
         hermite_interpolate(self.R, self.frame, initial or flat)
         self.r.x.array[:] = self.R.x.array
         self.dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": quadrature_degree})
-        m = material
-        self.alpha = ufl.as_vector([m.alpha_x, m.alpha_y, 0.0])
+        # the material's values as fem.Constants: the kernels do not depend on them, so a
+        # parameter sweep compiles once (the dataclass keeps the floats for everything else)
+        self.c = material_constants(msh, material)
+        c = self.c
+        self.alpha = ufl.as_vector([c.alpha_x, c.alpha_y, 0.0])
         self.T0 = None  # temperature fields (UFL), set by a thermal model (Eq. 9)
         self.T1 = None
 
@@ -80,7 +91,7 @@ class Plate:
     def strain_energy_density(self, r=None, T0=None, T1=None):
         """Energy per unit area W(r, T0, T1) (Eqs. 4, 10)."""
         eps0, kappa = self.strains(r)
-        m = self.material
+        m = self.c
         return plate_forms.strain_energy_density(eps0, kappa, m.E, m.nu, m.thickness,
                                                  self.alpha, T0, T1)
 
@@ -94,7 +105,7 @@ class Plate:
 
     def dynamic_residual(self, acceleration, velocity, gravity=None) -> ufl.Form:
         """delta q^T (M qdd + C qd + Q_e - Q_g) of Eq. (17), C = mu M."""
-        m = self.material
+        m = self.c
         dr = ufl.TestFunction(self.V)
         F = plate_forms.inertia_residual(acceleration, velocity, dr, m.rho, m.thickness,
                                          m.damping) * self.dx + self.elastic_residual()
@@ -106,7 +117,7 @@ class Plate:
                              velocity: fem.Function | None = None) -> np.ndarray:
         """Consistent qdd_0 from M qdd_0 = Q_g - Q_e(q_0) - C qd_0 (Eq. 17), zero on ``bcs``."""
         from petsc4py import PETSc
-        m = self.material
+        m = self.c
         u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
         zero = ufl.as_vector([0.0, 0.0, 0.0])
         rhs_form = -self.dynamic_residual(zero, zero if velocity is None else velocity, gravity)
@@ -129,7 +140,7 @@ class Plate:
     def momentum_forms(self, velocity) -> tuple[list[ufl.Form], list[ufl.Form]]:
         """Functionals of the linear momentum int rho h v and the angular momentum about the
         origin int rho h r x v (3 components each)."""
-        m = self.material
+        m = self.c
         mu = m.rho * m.thickness
         lin = [mu * velocity[i] * self.dx for i in range(3)]
         ang = [mu * ufl.cross(self.r, velocity)[i] * self.dx for i in range(3)]
@@ -137,13 +148,13 @@ class Plate:
 
     def kinetic_energy(self, velocity) -> ufl.Form:
         """(1/2) qd^T M qd (functional)."""
-        m = self.material
+        m = self.c
         return plate_forms.kinetic_energy_density(velocity, m.rho, m.thickness) * self.dx
 
     def von_mises(self, z: float):
         """von Mises stress at height z through the thickness (UFL expression)."""
         eps0, kappa = self.strains()
-        m = self.material
+        m = self.c
         s = plate_forms.stresses(eps0, kappa, m.E, m.nu, m.thickness, z, self.alpha,
                                  self.T0, self.T1)
         return plate_forms.von_mises(s)

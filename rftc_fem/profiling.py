@@ -5,7 +5,8 @@
 
 - ``newton``: all Newton solves (everything below happens inside it, except output),
 - ``assemble_residual`` / ``assemble_jacobian``: DOLFINx assembly plus the global terms
-  (rigid bodies, joints, contact) added into the same vector / matrix,
+  (rigid bodies, joints, contact) added into the same vector / matrix; ``jacobian_kernels``
+  the DOLFINx part (FFCx kernels and insertion) of the latter,
 - ``contact``: the contact term's share of both assemblies (search, projection, law),
 - ``factorization`` (PETSc PCSetUp: LU symbolic + numeric) and ``back_solve`` (PCApply),
 - ``shadow``: the ray casting for c_s after each step, ``output``: probes, XDMF, pictures.
@@ -18,7 +19,8 @@ from dolfinx import common
 from petsc4py import PETSc
 
 TIMERS = {"newton": "~rftc: newton", "assemble_residual": "~rftc: assemble residual",
-          "assemble_jacobian": "~rftc: assemble jacobian", "contact": "~rftc: contact",
+          "assemble_jacobian": "~rftc: assemble jacobian",
+          "jacobian_kernels": "~rftc: jacobian kernels", "contact": "~rftc: contact",
           "shadow": "~rftc: shadow", "output": "~rftc: output",
           "compile_forms": "~rftc: compile forms"}
 EVENTS = {"factorization": "PCSetUp", "back_solve": "PCApply"}
@@ -61,13 +63,26 @@ def since(before: dict, after: dict | None = None) -> dict:
 
 
 def step_cost(parts: dict, steps: int, wall_s: float) -> dict:
-    """Cost of a step against one Jacobian assembly + one factorization of the same system
-    (issue 6's yardstick): mean step wall time, the mean unit cost, their ratio."""
+    """Cost of a step against its yardsticks (issues 6 and 14).
+
+    - ``assembly_plus_lu_s``: one Jacobian assembly + one factorization of the same system,
+      ``ratio`` = step / that;
+    - ``floor_s``: the step's floor, (one assembly through the FFCx kernels + one LU) times
+      the Newton iterations per step (one back solve each: PCApply's count), and
+      ``floor_ratio`` = step / floor. Modified Newton, which skips most assemblies and
+      factorizations, can go below this floor.
+    """
     def mean(p: str) -> float:
         q = parts.get(p)
         return q["time_s"] / q["count"] if q else 0.0
 
     unit = mean("assemble_jacobian") + mean("factorization")
     per_step = wall_s / steps if steps else float("nan")
+    its = parts.get("back_solve", {}).get("count", 0) / steps if steps else 0.0
+    floor = its * (mean("jacobian_kernels") + mean("factorization"))
     return {"step_s": per_step, "assembly_plus_lu_s": unit,
-            "ratio": per_step / unit if unit > 0 else float("nan")}
+            "ratio": per_step / unit if unit > 0 else float("nan"),
+            "newton_iterations_per_step": its,
+            "jacobians_per_step": parts.get("factorization", {}).get("count", 0) / steps
+            if steps else 0.0,
+            "floor_s": floor, "floor_ratio": per_step / floor if floor > 0 else None}

@@ -27,7 +27,7 @@ from forms.heat import ThermalMaterial
 from . import compat
 from .elements import cell_frame, hermite_interpolate
 from .integrators import ThetaMethod
-from .plate import Plate
+from .plate import Plate, material_constants
 
 log = logging.getLogger(__name__)
 
@@ -148,6 +148,11 @@ class ThermalPlate:
         self._loads_n = tuple(fem.Constant(msh, float(c.value)) for c in loads)
         self.integrator.loads = list(zip(loads, self._loads_n))
         self.ambient_temperature = float(ambient_temperature)
+        # material and load values as fem.Constants: a parameter sweep compiles once
+        self.c = material_constants(msh, material)
+        self._ambient = fem.Constant(msh, self.ambient_temperature)
+        c0 = float(np.cos(self.sun.incidence))
+        self._constant_view = (fem.Constant(msh, max(c0, 0.0)), fem.Constant(msh, max(-c0, 0.0)))
         self.shadow = fem.Function(compat.function_space(msh, compat.lagrange_element(msh, 1)),
                                    name=f"{plate.name}_c_s")
         self.shadow.x.array[:] = 1.0
@@ -164,18 +169,18 @@ class ThermalPlate:
             from forms.plate import normal
             c_top, c_bot = heat_forms.cos_incidence(normal(r), self.sun_direction)
             return heat_forms.view_factor(c_top), heat_forms.view_factor(c_bot)
-        c0 = float(np.cos(self.sun.incidence))
-        return max(c0, 0.0), max(-c0, 0.0)
+        return self._constant_view
 
     def fluxes(self, r, T, previous: bool = False):
         """(q^+, q^-) of Eq. (36) for configuration r and temperatures T; ``previous``: with
         the loads of the last accepted step (t_n)."""
-        m = self.plate.material
         xi_top, xi_bot = self.view_factors(r)
         solar, top, bottom, _ = self._loads(previous)
-        return heat_forms.surface_fluxes(T[0], T[1], m.thickness, self.material, xi_top,
-                                         xi_bot, solar, self.shadow, top, bottom,
-                                         self.ambient_temperature)
+        mat = self.material
+        return heat_forms.surface_fluxes(T[0], T[1], self.plate.c.thickness, self.c, xi_top,
+                                         xi_bot, solar, self.shadow, top, bottom, self._ambient,
+                                         emission=mat.emissivity_top > 0.0
+                                         or mat.emissivity_bottom > 0.0)
 
     def _loads(self, previous: bool):
         """(solar flux, prescribed top, prescribed bottom, source) at t_{n+1} or t_n."""
@@ -185,8 +190,8 @@ class ThermalPlate:
 
     def _load_terms(self, r, T, dT, previous: bool = False):
         q_top, q_bot = self.fluxes(r, T, previous)
-        return heat_forms.conduction_and_load(T[0], T[1], dT[0], dT[1], self.material.conductivity,
-                                              self.plate.material.thickness, q_top, q_bot,
+        return heat_forms.conduction_and_load(T[0], T[1], dT[0], dT[1], self.c.conductivity,
+                                              self.plate.c.thickness, q_top, q_bot,
                                               self._loads(previous)[3], self.variant)
 
     def residual(self, r=None) -> ufl.Form:
@@ -197,10 +202,10 @@ class ThermalPlate:
         it = self.integrator
         th = it.theta
         dT = ufl.TestFunction(self.V)
-        m = self.plate.material
+        m = self.plate.c
         rate = it.rate
         C = heat_forms.capacity(rate[0], rate[1], dT[0], dT[1], m.rho,
-                                self.material.specific_heat, m.thickness, self.variant)
+                                self.c.specific_heat, m.thickness, self.variant)
         R0, R1 = self._load_terms(r, self.T, dT)
         R0n, R1n = self._load_terms(it.r_n, it.p_n, dT, previous=True)
         F = C + th * R0 + (1.0 - th) * R0n

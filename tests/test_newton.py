@@ -1,0 +1,155 @@
+"""Newton strategy, Jacobian assembly of the global terms, and material parameters as
+fem.Constants (issue 14; issue 12 section 4)."""
+import numpy as np
+import pytest
+import ufl
+from mpi4py import MPI
+
+from forms import plate as plate_forms
+from forms.heat import ThermalMaterial
+from forms.plate import PlateMaterial
+from rftc_fem import compat
+from rftc_fem.plate import Plate, rectangle
+from rftc_fem.spacecraft import satellite
+from rftc_fem.thermal import Sun, ThermalPlate
+
+TABLE1 = PlateMaterial(E=1.93e9, nu=0.3, rho=36.8, thickness=0.01, damping=1e-4)
+HEAT = ThermalMaterial(1.5, 921.0, 0.79, 0.79, 0.7, 0.7, 273.0)
+
+
+def _satellite(prescribed: bool, **newton):
+    motion = (lambda t: (np.zeros(3), np.array([0.0, 0.02 * t**2, 0.0]))) if prescribed else None
+    sat = satellite(MPI.COMM_WORLD, TABLE1, HEAT, "rfc", Sun(0.0), 4.0, 1.0, 2, 1,
+                    prescribed_motion=motion)
+    for key, value in newton.items():
+        setattr(sat.simulation.newton, key, value)
+    return sat
+
+
+@pytest.mark.parametrize("prescribed", [False, True])
+def test_bordered_jacobian_matches_finite_differences(prescribed):
+    """The assembled Jacobian (plate kernels + rigid-body complex steps on the free
+    coordinates + the clamp's batched entries) times a direction equals the central
+    difference of the residual, on every row that is not held (prescribed rows are the
+    identity); the hub is free, or fully prescribed (then it adds no rows of its own)."""
+    sat = _satellite(prescribed)
+    sim, system = sat.simulation, sat.simulation.system
+    sim.run(0.0, 0.2, 0.1)  # a moving, deformed state with non-zero multipliers
+    system.gather(system.x)
+    x = system.x.copy()
+    system.jacobian(None, x, system.A, system.A)
+    held = system._prescribed_rows()
+    rng = np.random.default_rng(7)
+    v = x.duplicate()
+    v.setArray(rng.standard_normal(x.getLocalSize()) * (1e-3 + np.abs(x.getArray())))
+    r0 = v.getOwnershipRange()[0]
+    v.getArray()[held - r0] = 0.0
+    Jv = system.A.createVecLeft()
+    system.A.mult(v, Jv)
+    eps = 1e-6
+    fp, fm = system.b.duplicate(), system.b.duplicate()
+    for sign, out in ((1.0, fp), (-1.0, fm)):
+        xs = x.copy()
+        xs.axpy(sign * eps, v)
+        system.residual(None, xs, system.b)
+        system.b.copy(out)
+    fd = (fp.getArray() - fm.getArray()) / (2 * eps)
+    keep = np.setdiff1d(np.arange(len(fd)), held - r0)
+    err = np.abs(fd[keep] - Jv.getArray()[keep]).max()
+    assert err <= 1e-6 * np.abs(Jv.getArray()[keep]).max()
+    if prescribed:
+        rows, blocks = sat.parts.hub_term.contribute(jacobian=True)
+        assert rows == [] and blocks == []
+
+
+def test_modified_newton_matches_full_newton_at_tight_tolerance():
+    """Modified Newton (kept Jacobians, floor criterion) and full Newton converged far
+    below the floor's scale (stol 1e-13, no floor test) reach the same states: the
+    difference is within the attainable accuracy ||J^-1|| eps |J||x| -- bounded here by
+    1e-9 of the state -- while the modified run assembles fewer Jacobians than it iterates."""
+    def run(stol=None, **newton):
+        sat = _satellite(False, **newton)
+        sim = sat.simulation
+        if stol is not None:
+            sim.newton.snes.setTolerances(stol=stol)
+        sim.run(0.0, 0.6, 0.05)
+        system = sim.system
+        system.gather(system.x)
+        return system.x.getArray().copy(), sim.newton, sim.stats
+
+    x_full, n_full, st_full = run(stol=1e-13, jacobian_reuse=False, floor_factor=0.0)
+    x_mod, n_mod, st_mod = run()
+    assert st_full.status == st_mod.status == "completed"
+    assert n_mod.total_jacobians < n_mod.total_iterations
+    assert n_full.total_jacobians == n_full.total_iterations
+    assert np.abs(x_mod - x_full).max() <= 1e-9 * np.abs(x_full).max()
+
+
+def test_request_refresh_assembles_the_next_iteration():
+    """A new solve starts with the kept factorization (no assembly at iteration 0) unless a
+    refresh was requested; then iteration 0 assembles."""
+    sat = _satellite(False)
+    sim = sat.simulation
+    sim.run(0.0, 0.2, 0.05)
+    newton, system = sim.newton, sim.system
+    assembled = []
+    jacobian = system.jacobian
+
+    def spy(snes, *a):
+        assembled.append(snes.getIterationNumber())
+        jacobian(snes, *a)
+
+    system.jacobian = spy
+    for refresh in (False, True):
+        for it in sim.integrators:
+            it.prepare(0.05)
+        sat.parts.hub.set_time(0.25)
+        assembled.clear()
+        if refresh:
+            newton.request_refresh()
+        assert newton.solve().converged
+        assert (0 in assembled) == refresh
+        for it in sim.integrators:
+            it.restore()
+
+
+def _elastic_residual(plate, E):
+    """Assembled elastic residual with E as a literal (the compiled-in version)."""
+    m = plate.material
+    eps0, kappa = plate.strains()
+    W = plate_forms.strain_energy_density(eps0, kappa, E, m.nu, m.thickness)
+    F = ufl.derivative(W * plate.dx, plate.r, ufl.TestFunction(plate.V))
+    return compat.assemble_vector(compat.form(F)).getArray().copy()
+
+
+def test_material_parameters_compile_once_and_equal_literals():
+    """Two Young's moduli give the same form signature (one kernel for a sweep); the
+    residual scales with E exactly as the energy does (W linear in E), and equals the
+    residual with E compiled in as a literal to round-off."""
+    msh = rectangle(MPI.COMM_WORLD, 1.0, 0.5, 2, 1)
+    plates = []
+    for i, E in enumerate((1e9, 3e9)):
+        p = Plate(msh, PlateMaterial(E=E, nu=0.3, rho=1.0, thickness=0.01), name=f"p{i}")
+        p.r.x.array[:] += 1e-3 * np.sin(np.arange(len(p.r.x.array)))  # a strained state
+        plates.append(p)
+    forms = [p.elastic_residual() for p in plates]
+    assert forms[0].signature() == forms[1].signature()
+    for p in plates:
+        p.r.x.array[:] = plates[0].r.x.array
+    F1, F3 = (compat.assemble_vector(compat.form(f)).getArray().copy() for f in forms)
+    scale = np.abs(F1).max()
+    assert np.abs(F3 - 3.0 * F1).max() <= 1e-12 * 3.0 * scale
+    assert np.abs(F1 - _elastic_residual(plates[0], 1e9)).max() <= 1e-12 * scale
+
+
+def test_thermal_parameters_compile_once():
+    """The heat residual's signature does not depend on c, kbar, alpha_m, zeta, S0 or alpha0."""
+    msh = rectangle(MPI.COMM_WORLD, 1.0, 0.5, 2, 1)
+    sigs = set()
+    for c, k, a, angle in ((921.0, 1.5, 0.79, 0.3), (460.5, 3.0, 0.5, 0.9)):
+        plate = Plate(msh, TABLE1)
+        mat = ThermalMaterial(k, c, a, a, 0.7, 0.7, 273.0)
+        for model in ("rftc", "rfct"):
+            heat = ThermalPlate(plate, mat, model=model, sun=Sun(1000.0 * c / 921.0, angle))
+            sigs.add((model, heat.residual().signature()))
+    assert len(sigs) == 2
