@@ -23,15 +23,23 @@ from .integrators import AlphaArrays, AlphaParameters
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def elementary(axis: int, a):
-    """Rotation about a coordinate axis by angle a, with its first and second derivatives."""
-    c, s = np.cos(a), np.sin(a)
+def _axis_matrices(axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, Q, K) of a coordinate axis: projector on it, on its normal plane, cross matrix."""
     P = np.zeros((3, 3))
     P[axis, axis] = 1.0
     K = np.zeros((3, 3))
     i, j = (axis + 1) % 3, (axis + 2) % 3
     K[j, i], K[i, j] = 1.0, -1.0
-    Q = np.eye(3) - P
+    return P, np.eye(3) - P, K
+
+
+_AXIS_MATRICES = [_axis_matrices(axis) for axis in range(3)]
+
+
+def elementary(axis: int, a):
+    """Rotation about a coordinate axis by angle a, with its first and second derivatives."""
+    c, s = np.cos(a), np.sin(a)
+    P, Q, K = _AXIS_MATRICES[axis]
     return P + c * Q + s * K, -s * Q + c * K, -c * Q - s * K
 
 
@@ -172,7 +180,9 @@ class RigidBody:
         if self.torque is not None:
             tau_body = self.frame.matrix(th).T @ np.asarray(self.torque(self.t), float)
         r_rows = self.mass * qdd[:3] - F
-        th_rows = Kp.T @ (self.J @ wdot + np.cross(w, Jw) - tau_body)
+        wxJw = np.array([w[1] * Jw[2] - w[2] * Jw[1], w[2] * Jw[0] - w[0] * Jw[2],
+                         w[0] * Jw[1] - w[1] * Jw[0]])
+        th_rows = Kp.T @ (self.J @ wdot + wxJw - tau_body)
         return np.concatenate([r_rows, th_rows])
 
     def residual(self) -> np.ndarray:

@@ -4,7 +4,9 @@
 # once in each to compile its forms (not timed), then --repeat A/B pairs, alternating which
 # commit goes first, so that the machine's load falls on both alike. Per scene it prints the
 # median ms per step (summary.json: wall_time_s / steps) of each commit, their ratio A/B,
-# the Newton iterations and Jacobians per step, and the largest difference of the probe
+# the same ratio of the processes' CPU time (start-up included, so it understates the
+# per-step ratio, but a loaded machine's time slicing does not enter it), the Newton
+# iterations and Jacobians per step, and the largest difference of the probe
 # histories of the last pair (absolute, and relative to the column's largest |value|).
 # Every run is a row of `bench_commits.csv` in --work.
 #
@@ -22,6 +24,7 @@ import argparse
 import csv
 import json
 import os
+import resource
 import shlex
 import statistics
 import subprocess
@@ -49,15 +52,19 @@ def worktree(repo: Path, commit: str, work: Path) -> tuple[str, Path]:
     return sha, path
 
 
-def run(python: str, tree: Path, command: str, out: Path) -> dict:
-    """Run one scene in a worktree; its summary.json."""
+def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
+    """Run one scene in a worktree: its summary.json and the CPU seconds (user + system)
+    of the whole process (start-up included)."""
     env = dict(os.environ, PYTHONPATH=str(tree), OMPI_ALLOW_RUN_AS_ROOT="1",
                OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
     argv = [python, *shlex.split(command), "--no-progress", "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(argv)} failed in {tree}:\n{proc.stderr[-3000:]}")
-    return json.loads((out / "summary.json").read_text())
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return json.loads((out / "summary.json").read_text()), cpu
 
 
 def probe_difference(a: Path, b: Path) -> tuple[float, float, str]:
@@ -114,19 +121,22 @@ def main() -> None:
         for label, (sha, tree) in trees.items():  # compile the forms, untimed
             run(args.python, tree, cmd, args.work / "runs" / scene / f"{label}-warmup")
         times = {"A": [], "B": []}
+        cpus = {"A": [], "B": []}
         last = {}
         for r in range(args.repeat):
             for label in (("A", "B") if r % 2 == 0 else ("B", "A")):
                 sha, tree = trees[label]
                 out = args.work / "runs" / scene / f"{label}-{r}"
-                s = run(args.python, tree, cmd, out)
+                s, cpu = run(args.python, tree, cmd, out)
                 ms = 1e3 * s["wall_time_s"] / s["steps"]
                 cost = s.get("step_cost", {})
                 times[label].append(ms)
+                cpus[label].append(cpu)
                 last[label] = out
                 rows.append({"scene": scene, "commit": label, "sha": sha[:10], "repeat": r,
                              "status": s["status"], "steps": s["steps"],
                              "wall_time_s": s["wall_time_s"], "ms_per_step": ms,
+                             "process_cpu_s": cpu,
                              "newton_its_per_step": s["newton_iterations"] / s["steps"],
                              "jacobians_per_step": s["timings_rank0"].get(
                                  "factorization", {}).get("count", 0) / s["steps"],
@@ -136,8 +146,9 @@ def main() -> None:
                 print(f"{scene} {label} run {r}: {ms:.1f} ms/step", flush=True)
         diff, rel, col = probe_difference(last["A"] / "probes.csv", last["B"] / "probes.csv")
         med = {k: statistics.median(v) for k, v in times.items()}
+        cpu_ratio = statistics.median(cpus["A"]) / statistics.median(cpus["B"])
         per = {k: [x for x in rows if x["scene"] == scene and x["commit"] == k] for k in "AB"}
-        report.append((scene, med["A"], med["B"], med["A"] / med["B"],
+        report.append((scene, med["A"], med["B"], med["A"] / med["B"], cpu_ratio,
                        statistics.median(x["newton_its_per_step"] for x in per["A"]),
                        statistics.median(x["newton_its_per_step"] for x in per["B"]),
                        statistics.median(x["jacobians_per_step"] for x in per["B"]),
@@ -148,12 +159,12 @@ def main() -> None:
         w.writerows(rows)
     print(f"\nA = {args.a} ({trees['A'][0][:10]}), B = {args.b} ({trees['B'][0][:10]}), "
           f"{args.repeat} A/B pairs, median\n")
-    print("| scene | A ms/step | B ms/step | A/B | A its/step | B its/step | B Jacobians/step "
-          "| max probe diff | rel. | column |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for scene, a, b, ratio, ia, ib, jb, diff, rel, col in report:
-        print(f"| {scene} | {a:.1f} | {b:.1f} | {ratio:.2f} | {ia:.2f} | {ib:.2f} | {jb:.2f} "
-              f"| {diff:.2e} | {rel:.1e} | {col} |")
+    print("| scene | A ms/step | B ms/step | A/B | A/B process CPU | A its/step | B its/step "
+          "| B Jacobians/step | max probe diff | rel. | column |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for scene, a, b, ratio, cratio, ia, ib, jb, diff, rel, col in report:
+        print(f"| {scene} | {a:.1f} | {b:.1f} | {ratio:.2f} | {cratio:.2f} | {ia:.2f} | {ib:.2f} "
+              f"| {jb:.2f} | {diff:.2e} | {rel:.1e} | {col} |")
     print(f"\nrows: {args.work / 'bench_commits.csv'}")
 
 
