@@ -200,8 +200,9 @@ class NewtonSolver:
         self._rate = rate
         if fnorm <= rtol * self._fnorms[0]:
             return R.CONVERGED_FNORM_RELATIVE
-        err = ynorm if self._fresh else (ynorm * rate / (1.0 - rate) if rate < 1.0 else np.inf)
-        if err < stol * xnorm:
+        # the step criterion only after a fresh Jacobian: with a kept one ||dq|| says little
+        # about the error (r/(1-r) ||dq||), and the residual criteria decide
+        if self._fresh and ynorm < stol * xnorm:
             return R.CONVERGED_SNORM_RELATIVE
         if its >= max_it:
             return R.DIVERGED_MAX_IT
