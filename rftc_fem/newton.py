@@ -12,11 +12,14 @@ checked by :meth:`NewtonSolver._converged`:
   user-given ``-snes_atol`` (none by default).
 
 **Modified Newton** (``jacobian_reuse``, on by default): the Jacobian and its factorization
-are kept, within a step and across steps, as long as the residual contracts at a rate
-||F_k|| / ||F_{k-1}|| <= ``max_rate``; a worse rate, a call of :meth:`request_refresh` (the
-step size or a contact active set changed) or a solve that fails with a kept Jacobian
-(then redone from the same start with full Newton) brings a fresh one. With a kept
-Jacobian the step criterion uses the error estimate r/(1-r) ||dx|| instead of ||dx||.
+are kept, within a step and across steps, while that is cheaper: after each iteration with
+a kept Jacobian the rate r = ||F_k|| / ||F_{k-1}|| predicts the iterations still needed to
+reach the criteria; when they cost more than a refresh (assembly + factorization, the cost
+of both measured as the run goes) plus ~2 Newton iterations, or r >= ``max_rate``, a fresh
+Jacobian is assembled. A call of :meth:`request_refresh` (the step size or a contact active
+set changed) brings one at the next iteration, and a solve that fails with a kept Jacobian
+is redone from its start with full Newton. With a kept Jacobian only the residual criteria
+end a solve (||dx|| bounds the error only after a fresh one).
 
 Every ``-<prefix>snes_*``, ``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command
 line overrides the defaults, and ``-<prefix>jacobian_reuse``, ``-<prefix>jacobian_max_rate``,
@@ -49,13 +52,13 @@ DEFAULT_OPTIONS = {
     "mat_mumps_icntl_14": 200,
 }
 
-# Strategy defaults (see the module docstring); FLOOR_FACTOR: rounding errors of a sum of
-# terms grow like sqrt(number of terms) in practice, so a few times eps |J| |x| is reached
-# by every converged iteration (measured in docs/benchmarks.md) while full Newton's last,
-# round-off polishing iteration is skipped
+# Strategy defaults (see the module docstring). FLOOR_FACTOR: eps |J| |x| bounds the
+# rounding error of every row's sum; the residual stagnates at ~0.2 of it in the scenes
+# measured (docs/benchmarks.md), so 1 stops there without the polishing iteration
 JACOBIAN_REUSE = True
 MAX_RATE = 0.9
 FLOOR_FACTOR = 1.0
+FLOOR_EVERY = 8
 _EPS = float(np.finfo(float).eps)
 
 
@@ -123,6 +126,7 @@ class NewtonSolver:
         self._t_last = 0.0
         self._jacs = 0
         self.floor = 0.0
+        self._floor_age = 0
 
     # -- strategy -------------------------------------------------------------------------
     def request_refresh(self) -> None:
@@ -139,9 +143,14 @@ class NewtonSolver:
             self._stale_used = True
             return
         self.system.jacobian(snes, x, J, P)
+        # the floor's scale changes slowly (the state) or with a refresh request (the step
+        # size): re-estimated then, and every FLOOR_EVERY-th Jacobian
+        if self._refresh or self._floor_age % FLOOR_EVERY == 0:
+            self.floor = self._round_off_floor(x, P)
+            self._floor_age = 0
+        self._floor_age += 1
         self._have_jacobian, self._refresh, self._fresh = True, False, True
         self._jacs += 1
-        self.floor = self._round_off_floor(x, P)
 
     def _worth_refreshing(self, its: int) -> bool:
         """Refresh when the kept Jacobian's iterations to the target, at the last rate r,
