@@ -4,8 +4,9 @@
 # once in each to compile its forms (not timed), then --repeat A/B pairs, alternating which
 # commit goes first, so that the machine's load falls on both alike. Per scene it prints the
 # median ms per step (summary.json: wall_time_s / steps) of each commit, their ratio A/B,
-# the same ratio of the processes' CPU time (start-up included, so it understates the
-# per-step ratio, but a loaded machine's time slicing does not enter it), the Newton
+# the CPU ms per step (the process's user + system time less that of a 2-step run of the
+# same scene, per step: a loaded machine's time slicing does not enter it) and its ratio,
+# the Newton
 # iterations and Jacobians per step, and the largest difference of the probe
 # histories of the last pair (absolute, and relative to the column's largest |value|).
 # Every run is a row of `bench_commits.csv` in --work.
@@ -33,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+SHORT_T_END = 0.1  # two steps at the scenes' dt
 SCENES = {
     "satellite": "scripts/satellite_array.py --t-end 5 --nx 16 --pictures",
     "deploy_nocontact": "scripts/deploy_array.py --t-end 5 --thermal off --contact off "
@@ -85,7 +87,7 @@ def probe_difference(a: Path, b: Path) -> tuple[float, float, str]:
             continue
         diff = float(np.max(np.abs(x - y), initial=0.0))
         scale = float(np.max(np.abs(x), initial=0.0))
-        rel = diff / scale if scale > 0 else 0.0
+        rel = diff / max(scale, 1e-12)  # columns that stay ~0: absolute
         if rel > worst[1]:
             worst = (diff, rel, name)
     return worst
@@ -118,8 +120,12 @@ def main() -> None:
     rows = []
     report = []
     for scene, cmd in scenes.items():
+        short = {}  # CPU seconds and steps of a 2-step run: the start-up to subtract
         for label, (sha, tree) in trees.items():  # compile the forms, untimed
             run(args.python, tree, cmd, args.work / "runs" / scene / f"{label}-warmup")
+            s, cpu = run(args.python, tree, f"{cmd} --t-end {SHORT_T_END}",
+                         args.work / "runs" / scene / f"{label}-short")
+            short[label] = (cpu, s["steps"])
         times = {"A": [], "B": []}
         cpus = {"A": [], "B": []}
         last = {}
@@ -131,12 +137,13 @@ def main() -> None:
                 ms = 1e3 * s["wall_time_s"] / s["steps"]
                 cost = s.get("step_cost", {})
                 times[label].append(ms)
-                cpus[label].append(cpu)
+                cpu_ms = 1e3 * (cpu - short[label][0]) / (s["steps"] - short[label][1])
+                cpus[label].append(cpu_ms)
                 last[label] = out
                 rows.append({"scene": scene, "commit": label, "sha": sha[:10], "repeat": r,
                              "status": s["status"], "steps": s["steps"],
                              "wall_time_s": s["wall_time_s"], "ms_per_step": ms,
-                             "process_cpu_s": cpu,
+                             "process_cpu_s": cpu, "cpu_ms_per_step": cpu_ms,
                              "newton_its_per_step": s["newton_iterations"] / s["steps"],
                              "jacobians_per_step": s["timings_rank0"].get(
                                  "factorization", {}).get("count", 0) / s["steps"],
@@ -146,9 +153,10 @@ def main() -> None:
                 print(f"{scene} {label} run {r}: {ms:.1f} ms/step", flush=True)
         diff, rel, col = probe_difference(last["A"] / "probes.csv", last["B"] / "probes.csv")
         med = {k: statistics.median(v) for k, v in times.items()}
-        cpu_ratio = statistics.median(cpus["A"]) / statistics.median(cpus["B"])
+        cpu_med = {k: statistics.median(v) for k, v in cpus.items()}
         per = {k: [x for x in rows if x["scene"] == scene and x["commit"] == k] for k in "AB"}
-        report.append((scene, med["A"], med["B"], med["A"] / med["B"], cpu_ratio,
+        report.append((scene, med["A"], med["B"], med["A"] / med["B"], cpu_med["A"],
+                       cpu_med["B"], cpu_med["A"] / cpu_med["B"],
                        statistics.median(x["newton_its_per_step"] for x in per["A"]),
                        statistics.median(x["newton_its_per_step"] for x in per["B"]),
                        statistics.median(x["jacobians_per_step"] for x in per["B"]),
@@ -159,12 +167,12 @@ def main() -> None:
         w.writerows(rows)
     print(f"\nA = {args.a} ({trees['A'][0][:10]}), B = {args.b} ({trees['B'][0][:10]}), "
           f"{args.repeat} A/B pairs, median\n")
-    print("| scene | A ms/step | B ms/step | A/B | A/B process CPU | A its/step | B its/step "
-          "| B Jacobians/step | max probe diff | rel. | column |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for scene, a, b, ratio, cratio, ia, ib, jb, diff, rel, col in report:
-        print(f"| {scene} | {a:.1f} | {b:.1f} | {ratio:.2f} | {cratio:.2f} | {ia:.2f} | {ib:.2f} "
-              f"| {jb:.2f} | {diff:.2e} | {rel:.1e} | {col} |")
+    print("| scene | A ms/step | B ms/step | A/B | A CPU ms/step | B CPU ms/step | A/B CPU "
+          "| A its/step | B its/step | B Jacobians/step | max probe diff | rel. | column |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for scene, a, b, ratio, ca, cb, cratio, ia, ib, jb, diff, rel, col in report:
+        print(f"| {scene} | {a:.1f} | {b:.1f} | {ratio:.2f} | {ca:.1f} | {cb:.1f} | {cratio:.2f} "
+              f"| {ia:.2f} | {ib:.2f} | {jb:.2f} | {diff:.2e} | {rel:.1e} | {col} |")
     print(f"\nrows: {args.work / 'bench_commits.csv'}")
 
 
