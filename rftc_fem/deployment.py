@@ -245,7 +245,11 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
         if shadow is not None:
             shadow.update()  # c_s of the next step from this accepted step (one-step lag)
 
-    sim = Simulation(system, integrators, before_step=before, after_step=after, prefix=prefix)
+    # modified Newton where it was measured to keep the probes (docs/benchmarks.md): the
+    # mechanics alone; contact and the shadow's switching keep full Newton
+    reuse = contact_term is None and model == "rfc"
+    sim = Simulation(system, integrators, before_step=before, after_step=after, prefix=prefix,
+                     newton_options={"jacobian_reuse": int(reuse)})
     after(0.0)
     sat.set_time(0.0)
     before(0.0)

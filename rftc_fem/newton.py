@@ -11,7 +11,9 @@ checked by :meth:`NewtonSolver._converged`:
   criterion of Eq. 74), or the residual has dropped by ``-snes_rtol``, or below a
   user-given ``-snes_atol`` (none by default).
 
-**Modified Newton** (``jacobian_reuse``, on by default): the Jacobian and its factorization
+**Modified Newton** (``jacobian_reuse``; off by default, on in the scenes where it was shown
+to keep the probes: the free satellite, the deployment without contact and heat -- a scene
+passes ``options={"jacobian_reuse": 1}``): the Jacobian and its factorization
 are kept, within a step and across steps, while that is cheaper: after each iteration with
 a kept Jacobian the rate r = ||F_k|| / ||F_{k-1}|| predicts the iterations still needed to
 reach the criteria; when they cost more than a refresh (assembly + factorization, the cost
@@ -55,7 +57,7 @@ DEFAULT_OPTIONS = {
 # Strategy defaults (see the module docstring). FLOOR_FACTOR: eps |J| |x| bounds the
 # rounding error of every row's sum; the residual stagnates at ~0.2 of it in the scenes
 # measured (docs/benchmarks.md), so 1 stops there without the polishing iteration
-JACOBIAN_REUSE = True
+JACOBIAN_REUSE = False
 MAX_RATE = 0.9
 FLOOR_FACTOR = 1.0
 FLOOR_EVERY = 8
@@ -77,7 +79,7 @@ class NewtonSolver:
     """SNES on a MonolithicSystem, configured from ``DEFAULT_OPTIONS`` and the command line.
 
     ``jacobian_reuse``/``max_rate``/``floor_factor``: the strategy of the module docstring
-    (None: the command-line option, else the module default).
+    (None: the command-line option, else ``options["jacobian_reuse"]`` / the module default).
     """
 
     def __init__(self, system: MonolithicSystem, prefix: str = "rftc_",
@@ -86,12 +88,15 @@ class NewtonSolver:
         self.system = system
         self.prefix = prefix
         opts = PETSc.Options()
+        options = dict(options or {})
+        # a scene's choice, not written to the (global) options database: the command line wins
+        reuse = bool(options.pop("jacobian_reuse", JACOBIAN_REUSE))
         if not opts.hasName("options_left"):  # options meant for solvers a scene lacks
             opts["options_left"] = 0
-        for key, value in {**DEFAULT_OPTIONS, **(options or {})}.items():
+        for key, value in {**DEFAULT_OPTIONS, **options}.items():
             if not opts.hasName(prefix + key):
                 opts[prefix + key] = value
-        self.jacobian_reuse = bool(opts.getBool(prefix + "jacobian_reuse", JACOBIAN_REUSE)) \
+        self.jacobian_reuse = bool(opts.getBool(prefix + "jacobian_reuse", reuse)) \
             if jacobian_reuse is None else bool(jacobian_reuse)
         self.max_rate = float(opts.getReal(prefix + "jacobian_max_rate", MAX_RATE)) \
             if max_rate is None else float(max_rate)

@@ -138,7 +138,10 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
     unknowns, residuals = coupled_residuals(plate, thermal, alpha)
     system = MonolithicSystem(unknowns, residuals, [], global_terms=parts.terms)
     integrators = [alpha, hub_alpha] + ([thermal.integrator] if thermal.enabled else [])
-    sim = Simulation(system, integrators, before_step=hub.set_time, prefix=prefix)
+    # modified Newton for the free-floating satellite, where it was measured to keep the
+    # probes (docs/benchmarks.md)
+    sim = Simulation(system, integrators, before_step=hub.set_time, prefix=prefix,
+                     newton_options={"jacobian_reuse": int(prescribed_motion is None)})
     hub.set_time(0.0)
     x0 = 0.5 * 2.0
     corner = (length, width)

@@ -50,7 +50,9 @@ def _check(out, ranks):
     for col in ("P.x", "P.z", "P.u", "P.v", "P.w", "P.T1", "B.T1", "Q.z", "D.x", "drive.d"):
         assert col in d.dtype.names, col
     assert np.abs(d["D.x"] - 1.0 - d["drive.d"]).max() < 1e-8
-    assert np.all(d["P.T1"] == 0.0)           # P (h_1, bottom panel) is in the shadow
+    # P (h_1, bottom panel) is in the shadow: T1 stays 0 up to the solve's round-off
+    # (|T1| of a lit panel is ~1e2 K/m, so 1e-12 K/m is far below any physical value)
+    assert np.abs(d["P.T1"]).max() <= 1e-12
     assert d["Q.T1"][-1] > 0.0                # Q (h_3) is lit
     return d
 
