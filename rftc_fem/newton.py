@@ -16,8 +16,8 @@ to keep the probes: the free satellite, the deployment without contact and heat 
 passes ``options={"jacobian_reuse": 1}``): the Jacobian and its factorization
 are kept, within a step and across steps, while that is cheaper: after each iteration with
 a kept Jacobian the rate r = ||F_k|| / ||F_{k-1}|| predicts the iterations still needed to
-reach the criteria; when they cost more than a refresh (assembly + factorization, the cost
-of both measured as the run goes) plus ~2 Newton iterations, or r >= ``max_rate``, a fresh
+reach the criteria; when they cost more than a refresh (assembly + factorization,
+``REFRESH_COST`` kept iterations) plus ~2 Newton iterations, or r >= ``max_rate``, a fresh
 Jacobian is assembled. A call of :meth:`request_refresh` (the step size or a contact active
 set changed) brings one at the next iteration, and a solve that fails with a kept Jacobian
 is redone from its start with full Newton. With a kept Jacobian only the residual criteria
@@ -25,16 +25,14 @@ end a solve (||dx|| bounds the error only after a fresh one).
 
 Every ``-<prefix>snes_*``, ``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command
 line overrides the defaults, and ``-<prefix>jacobian_reuse``, ``-<prefix>jacobian_max_rate``,
-``-<prefix>floor_factor`` set the strategy.
+``-<prefix>jacobian_refresh_cost``, ``-<prefix>floor_factor`` set the strategy.
 """
 from __future__ import annotations
 
 import logging
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from .assembly import MonolithicSystem
@@ -59,6 +57,10 @@ DEFAULT_OPTIONS = {
 # measured (docs/benchmarks.md), so 1 stops there without the polishing iteration
 JACOBIAN_REUSE = False
 MAX_RATE = 0.9
+# a refresh (assembly + factorization) in units of an iteration with a kept Jacobian
+# (residual + back solve): measured 5 (deployment) to 8 (satellite), docs/benchmarks.md. A
+# fixed number, not a timing, so that a run's iterations do not depend on the machine's load
+REFRESH_COST = 6.0
 FLOOR_FACTOR = 1.0
 FLOOR_EVERY = 8
 _EPS = float(np.finfo(float).eps)
@@ -102,12 +104,14 @@ class NewtonSolver:
             if max_rate is None else float(max_rate)
         self.floor_factor = float(opts.getReal(prefix + "floor_factor", FLOOR_FACTOR)) \
             if floor_factor is None else float(floor_factor)
+        self.refresh_cost = float(opts.getReal(prefix + "jacobian_refresh_cost", REFRESH_COST))
+        if not self.refresh_cost > 0.0:
+            raise ValueError(f"jacobian_refresh_cost must be positive, got {self.refresh_cost!r}")
         if not 0.0 < self.max_rate < 1.0:
             raise ValueError(f"jacobian_max_rate must lie in (0, 1), got {self.max_rate!r}")
         if not self.floor_factor >= 0.0:
             raise ValueError(f"floor_factor must be >= 0, got {self.floor_factor!r}")
         comm = system.x.getComm()
-        self._comm = comm.tompi4py()
         self.snes = PETSc.SNES().create(comm)
         self.snes.setOptionsPrefix(prefix)
         self.snes.setFunction(system.residual, system.b)
@@ -127,8 +131,6 @@ class NewtonSolver:
         self._stale_used = False      # this solve used a kept Jacobian
         self._rate = 0.0              # last contraction rate ||F_k|| / ||F_{k-1}||
         self._fnorms: list[float] = []
-        self._iteration_cost = [0.0, 0.0]  # wall time of an iteration: fresh, kept Jacobian
-        self._t_last = 0.0
         self._jacs = 0
         self.floor = 0.0
         self._floor_age = 0
@@ -167,11 +169,7 @@ class NewtonSolver:
             return True
         target = max(self._target(), _EPS * self._fnorms[0])
         remaining = np.log(max(self._fnorms[-1] / target, 1.0)) / np.log(1.0 / max(r, 1e-300))
-        t_fresh, t_kept = self._iteration_cost
-        ratio = min(max((t_fresh - t_kept) / t_kept, 1.0), 100.0) \
-            if t_fresh > 0 and t_kept > 0 else 4.0
-        # wall times differ between ranks: every rank takes the same decision
-        return self._comm.allreduce(bool(remaining > ratio + 2.0), op=MPI.LOR)
+        return bool(remaining > self.refresh_cost + 2.0)
 
     def _target(self) -> float:
         """The residual norm that ends the solve (floor, atol, rtol criteria)."""
@@ -195,17 +193,12 @@ class NewtonSolver:
         if not np.isfinite(fnorm):
             return R.DIVERGED_FNORM_NAN
         rate = 0.0
-        now = time.perf_counter()
         if its == 0:
             self._fnorms = [fnorm]
         else:
-            k = 0 if self._fresh else 1  # running mean of an iteration's wall time
-            c = self._iteration_cost
-            c[k] = now - self._t_last if c[k] == 0 else 0.8 * c[k] + 0.2 * (now - self._t_last)
             prev = self._fnorms[-1]
             rate = fnorm / prev if prev > 0 else 0.0
             self._fnorms.append(fnorm)
-        self._t_last = now
         floor = self.floor_factor * self.floor
         if fnorm <= atol or fnorm <= floor:  # at the floor a rate measures round-off only
             return R.CONVERGED_FNORM_ABS
