@@ -104,6 +104,8 @@ class NewtonSolver:
             if max_rate is None else float(max_rate)
         self.floor_factor = float(opts.getReal(prefix + "floor_factor", FLOOR_FACTOR)) \
             if floor_factor is None else float(floor_factor)
+        # PETSc's divergence test, which a custom convergence test replaces (default 1e4)
+        self.divtol = float(opts.getReal(prefix + "snes_divergence_tolerance", 1e4))
         self.refresh_cost = float(opts.getReal(prefix + "jacobian_refresh_cost", REFRESH_COST))
         if not self.refresh_cost > 0.0:
             raise ValueError(f"jacobian_refresh_cost must be positive, got {self.refresh_cost!r}")
@@ -186,7 +188,7 @@ class NewtonSolver:
         return _EPS * self._abs_b.norm()
 
     def _converged(self, snes, its: int, norms) -> int:
-        """SNES convergence test: floor, rtol, atol, stol (Eq. 74), max_it, NaN."""
+        """SNES convergence test: floor, rtol, atol, stol (Eq. 74), max_it, divergence, NaN."""
         xnorm, ynorm, fnorm = (float(v) for v in norms)
         R = PETSc.SNES.ConvergedReason
         rtol, atol, stol, max_it = snes.getTolerances()
@@ -205,6 +207,8 @@ class NewtonSolver:
         if its == 0:
             return R.ITERATING
         self._rate = rate
+        if self.divtol > 0 and fnorm > self.divtol * self._fnorms[0]:
+            return R.DIVERGED_DTOL
         if fnorm <= rtol * self._fnorms[0]:
             return R.CONVERGED_FNORM_RELATIVE
         # the step criterion only after a fresh Jacobian: with a kept one ||dq|| says little
