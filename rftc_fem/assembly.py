@@ -32,7 +32,8 @@ class GlobalTerm(Protocol):
 
     ``size`` unknowns, replicated on every rank; ``bind`` gives the term its first global
     index and the field index maps. ``contribute`` returns, for the entries this rank
-    computes, residual rows (global index, value) and Jacobian blocks (rows, cols, dense).
+    computes, residual rows (global index, value) and Jacobian blocks (rows, cols, dense);
+    a block with (n, 1) rows and columns and (n, 1, 1) values is a batch of n entries.
     ``pattern`` lists the (rows, cols) blocks it may fill (a term whose blocks change, e.g.
     contact, calls ``system.request_pattern_update()``); ``prescribed`` the global rows
     held fixed (value already set by ``set_time``).
@@ -275,23 +276,23 @@ class MonolithicSystem:
     def jacobian(self, snes, x: PETSc.Vec, A: PETSc.Mat, P: PETSc.Mat) -> None:
         """SNES Jacobian callback: exact block Jacobian, identity on BC rows."""
         with common.Timer("~rftc: assemble jacobian"):
-            if not self.terms:
-                self.scatter(x)
+            self.scatter(x)
+            # the terms first: evaluating them may change their pattern (contact)
+            blocks = [b for term in self.terms for b in term.contribute(jacobian=True)[1]]
+            if self.terms and self.comm.allreduce(self._pattern_stale, op=MPI.LOR):
+                self._build_matrix()
+            with common.Timer("~rftc: jacobian kernels"):  # DOLFINx's share (profiling.py)
                 if self._single:
                     compat.assemble_matrix_into(P, self.J[0][0], self.bcs)
                 else:
-                    compat.assemble_matrix_block(P, self.J, self.bcs)
-            else:
-                self.scatter(x)
-                # the terms first: evaluating them may change their pattern (contact)
-                blocks = [b for term in self.terms for b in term.contribute(jacobian=True)[1]]
-                if self.comm.allreduce(self._pattern_stale, op=MPI.LOR):
-                    self._build_matrix()
-                compat.assemble_matrix_block(P, self.J, self.bcs, final=False)
+                    compat.assemble_matrix_block(P, self.J, self.bcs, final=not self.terms)
+            if self.terms:
                 for rows, cols, vals in blocks:
-                    P.setValues(np.asarray(rows, PETSc.IntType),
-                                np.asarray(cols, PETSc.IntType),
-                                np.ascontiguousarray(vals), PETSc.InsertMode.ADD)
+                    # 2-d rows/cols: a batch of small blocks (rows[k], cols[k], vals[k])
+                    add = P.setValuesRCV if np.ndim(rows) == 2 else P.setValues
+                    add(np.ascontiguousarray(rows, PETSc.IntType),
+                        np.ascontiguousarray(cols, PETSc.IntType),
+                        np.ascontiguousarray(vals), PETSc.InsertMode.ADD)
                 P.assemble()
                 P.zeroRows(self._prescribed_rows(), diag=1.0)
             if A is not P:

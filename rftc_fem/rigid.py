@@ -23,15 +23,23 @@ from .integrators import AlphaArrays, AlphaParameters
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def elementary(axis: int, a):
-    """Rotation about a coordinate axis by angle a, with its first and second derivatives."""
-    c, s = np.cos(a), np.sin(a)
+def _axis_matrices(axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, Q, K) of a coordinate axis: projector on it, on its normal plane, cross matrix."""
     P = np.zeros((3, 3))
     P[axis, axis] = 1.0
     K = np.zeros((3, 3))
     i, j = (axis + 1) % 3, (axis + 2) % 3
     K[j, i], K[i, j] = 1.0, -1.0
-    Q = np.eye(3) - P
+    return P, np.eye(3) - P, K
+
+
+_AXIS_MATRICES = [_axis_matrices(axis) for axis in range(3)]
+
+
+def elementary(axis: int, a):
+    """Rotation about a coordinate axis by angle a, with its first and second derivatives."""
+    c, s = np.cos(a), np.sin(a)
+    P, Q, K = _AXIS_MATRICES[axis]
     return P + c * Q + s * K, -s * Q + c * K, -c * Q - s * K
 
 
@@ -51,6 +59,12 @@ class CardanFrame:
     def matrix(self, theta) -> np.ndarray:
         R = self.rotations(theta)
         return R[0][0] @ R[1][0] @ R[2][0]
+
+    def first_derivatives(self, theta) -> np.ndarray:
+        """dA[k] = dA/dtheta_k (3, 3, 3)."""
+        R = self.rotations(theta)
+        return np.stack([(R[0][1] if k == 0 else R[0][0]) @ (R[1][1] if k == 1 else R[1][0])
+                         @ (R[2][1] if k == 2 else R[2][0]) for k in range(3)])
 
     def derivatives(self, theta):
         """dA[k] = dA/dtheta_k (3, 3, 3) and ddA[k, l] (3, 3, 3, 3)."""
@@ -166,20 +180,28 @@ class RigidBody:
         if self.torque is not None:
             tau_body = self.frame.matrix(th).T @ np.asarray(self.torque(self.t), float)
         r_rows = self.mass * qdd[:3] - F
-        th_rows = Kp.T @ (self.J @ wdot + np.cross(w, Jw) - tau_body)
+        wxJw = np.array([w[1] * Jw[2] - w[2] * Jw[1], w[2] * Jw[0] - w[0] * Jw[2],
+                         w[0] * Jw[1] - w[1] * Jw[0]])
+        th_rows = Kp.T @ (self.J @ wdot + wxJw - tau_body)
         return np.concatenate([r_rows, th_rows])
 
     def residual(self) -> np.ndarray:
         return self.residual_of(self.q).real
 
-    def jacobian(self) -> np.ndarray:
-        """d(residual)/dq by complex-step differentiation (exact to round-off)."""
+    def free(self) -> np.ndarray:
+        """Indices of the coordinates that are not prescribed."""
+        return np.array([k for k in range(6) if k not in self.prescribed], dtype=np.int64)
+
+    def jacobian(self, columns: Sequence[int] | None = None) -> np.ndarray:
+        """d(residual)/dq[columns] (default all 6) by complex-step differentiation (exact
+        to round-off): (6, len(columns))."""
         h = 1e-30
-        Jm = np.zeros((6, 6))
-        for k in range(6):
+        cols = range(6) if columns is None else columns
+        Jm = np.zeros((6, len(cols)))
+        for j, k in enumerate(cols):
             qc = self.q.astype(complex)
             qc[k] += 1j * h
-            Jm[:, k] = self.residual_of(qc).imag / h
+            Jm[:, j] = self.residual_of(qc).imag / h
         return Jm
 
     # -- diagnostics --------------------------------------------------------------------

@@ -262,6 +262,7 @@ class Simulation:
         start = time.perf_counter()
         t, h, good = (self.loop.t, self.loop.h, self.loop.good) if resume else (t0, dt, 0)
         self.loop = LoopState(t, h, good)
+        h_solved = None
         st.t = t
         try:
             while t_end - t > 1e-9 * dt:
@@ -271,6 +272,10 @@ class Simulation:
                 for it in self.integrators:
                     it.prepare(h_step)
                 self.before_step(t + h_step)
+                if h_step != h_solved:  # the Jacobian's inertia scales with 1/h^2
+                    for newton in self.stages:
+                        newton.request_refresh()
+                    h_solved = h_step
                 for newton in self.stages:
                     with common.Timer("~rftc: newton"):
                         rep = newton.solve()

@@ -153,8 +153,11 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
         if shadow is not None:
             shadow.update()  # c_s of the next step from this accepted step (one-step lag)
 
+    # modified Newton for the free-floating satellite without shadow, where it was measured
+    # to keep the probes (docs/benchmarks.md)
+    reuse = prescribed_motion is None and shadow is None
     sim = Simulation(system, integrators, before_step=hub.set_time, after_step=after,
-                     prefix=prefix)
+                     prefix=prefix, newton_options={"jacobian_reuse": int(reuse)})
     hub.set_time(0.0)
     after(0.0)
     x0 = 0.5 * 2.0
