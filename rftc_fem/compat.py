@@ -227,7 +227,9 @@ def jit_compile_args() -> list[str]:
 
 
 def _jit(jit: dict | None) -> dict:
-    return {"cffi_extra_compile_args": jit_compile_args(), **(jit or {})}
+    # timeout: seconds to wait for another process compiling the same form into the shared
+    # cache (FFCx's 10 s default fails test runs on a loaded machine)
+    return {"cffi_extra_compile_args": jit_compile_args(), "timeout": 600, **(jit or {})}
 
 
 @_compiler_output_at_debug
