@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rftc_fem import cli
+
 SHORT_T_END = 0.1  # two steps at the scenes' dt
 SCENES = {
     "satellite": "scripts/satellite_array.py --t-end 5 --nx 16 --pictures",
@@ -94,9 +96,9 @@ def probe_difference(a: Path, b: Path) -> tuple[float, float, str]:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description="Two commits side by side: ms/step and probe "
-                                            "differences of the same scenes",
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p = cli.Parser(description="Two commits side by side: ms/step and probe differences of "
+                               "the same scenes",
+                   formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("a", help="commit A (e.g. the baseline)")
     p.add_argument("b", help="commit B")
     p.add_argument("--scene", action="append", default=None,
@@ -105,7 +107,9 @@ def main() -> None:
     p.add_argument("--work", type=Path, default=Path("/tmp/bench_commits"),
                    help="worktrees, runs and the CSV")
     p.add_argument("--python", default=sys.executable, help="interpreter for the scenes")
-    args = p.parse_args()
+    args, rest = p.parse_known_args()
+    if rest:
+        p.error(f"unrecognized argument {rest[0]!r}")
     if args.repeat < 1:
         p.error("--repeat must be >= 1")
     scenes = {}
@@ -177,4 +181,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli.main(main)

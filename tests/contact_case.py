@@ -134,9 +134,10 @@ def incline(tan_theta: float, mu_s: float, mu_d: float | None = None, t_end: flo
 
 
 def drop(t_end: float = 0.05, dt: float = 5e-4, nx: int = 2, v0: float = 0.1,
-         gap0: float = 1e-3, pattern: str = "proximity"):
+         gap0: float = 1e-3, pattern: str = "proximity", step_limit: bool = True):
     """A plate moving down at v0 onto an equal plate at rest, frictionless, rho_inf = 1,
-    no gravity, ``pattern`` of the contact matrix. Returns the history dict (with the
+    no gravity, ``pattern`` of the contact matrix, ``step_limit``: Contact's omega_N h <= 1
+    when points open or close (off: every step is dt). Returns the history dict (with the
     system and the contact term under "system", "contact")."""
     comm = MPI.COMM_WORLD
     h = MAT.thickness
@@ -145,6 +146,8 @@ def drop(t_end: float = 0.05, dt: float = 5e-4, nx: int = 2, v0: float = 0.1,
                   initial=lambda X: ufl.as_vector([X[0], X[1], h + gap0]))
     law = ContactLaw(EPS, EPS, 0.0)
     contact = Contact([lower, upper], [ContactPair("upper", "lower", law)], pattern=pattern)
+    if not step_limit:
+        contact.omega_dt_max = np.inf
     params = AlphaParameters(1.0)
     al, au = GeneralizedAlpha(lower.r, params), GeneralizedAlpha(upper.r, params)
     au.set_initial(velocity=set_velocity(upper, (0.0, 0.0, -v0)))

@@ -34,7 +34,7 @@ DEPLOY = ["--quick", "--no-progress", "--pictures", "--contact", "on", "--therma
           "--shadow", "on"]
 # Newton limited to 3 iterations: steps are rejected, halved and grown again, so the loop
 # state (step size, growth counter) matters
-SATELLITE = ["--quick", "--no-progress", "--pictures", "-rftc_snes_max_it", "3"]
+SATELLITE = ["--quick", "--no-progress", "--pictures", "-rftc_snes_max_it", "2"]
 # MUMPS distributed over ranks schedules its work dynamically: two identical 2-rank runs
 # differ in the last bits (README "Checkpoint and restart"). Each rank factoring the whole
 # matrix with sequential MUMPS makes a parallel run reproducible, so its restart comparable
@@ -129,9 +129,9 @@ def _assert_refused(tmp_path, ckdir, args: list[str]) -> None:
 @pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_satellite_restart_with_rejected_steps_is_bit_for_bit(tmp_path, ranks):
     """Quick satellite with rejected and regrown steps: restart from the last checkpoint
-    (every 10 steps) before t = 1 s, run to 2 s."""
+    (every 9 steps) before t = 1 s, run to 2 s."""
     summary = _restart_matches(tmp_path, "satellite_array", SATELLITE + _solver(ranks),
-                               ranks, t_stop=1.0, stop_every=10, every=1, t_end=2.0)
+                               ranks, t_stop=1.0, stop_every=9, every=1, t_end=2.0)
     assert summary["rejected_steps"] > 0
 
 

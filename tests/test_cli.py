@@ -106,8 +106,8 @@ def test_unknown_argument_is_refused(tmp_path, args, expect):
 @pytest.mark.parametrize("script", sorted(p.stem for p in SCRIPTS.glob("*.py")
                                           if p.stem != "stability_matrix"))
 def test_every_script_refuses_a_stray_word(tmp_path, script):
-    line = _refused(script, *(["rigid-motion"] if script == "verification" else []),
-                    "stray", out=tmp_path / "out")
+    positional = {"verification": ["rigid-motion"], "bench_commits": ["c171333", "HEAD"]}
+    line = _refused(script, *positional.get(script, []), "stray", out=tmp_path / "out")
     assert line == f"{script}.py: error: unrecognized argument 'stray'"
 
 

@@ -192,7 +192,7 @@ def test_sparse_pattern_holds_every_nonzero_of_the_dense_pattern():
     dense-pattern run (every slave row coupled with every master row): same histories, and
     at the end the same Jacobian entry by entry with no non-zero outside the sparse pattern,
     which stores fewer entries."""
-    kw = dict(t_end=0.024, dt=8e-3, v0=0.5, gap0=3e-3)
+    kw = dict(t_end=0.024, dt=8e-3, v0=0.5, gap0=3e-3, step_limit=False)  # contact within step 1
     sparse, dense = cc.drop(**kw), cc.drop(**kw, pattern="dense")
     assert sparse["status"] == dense["status"] == "completed"
     assert sparse["active"][0] > 0
