@@ -650,21 +650,23 @@ CLAIMS.append(Claim(
 
 
 def _deployed_time(h: "Histories") -> Outcome:
-    t, z = h.xy("s72_basic", "Q.z")
-    _, zb = h.xy("s72_basic", "B.z")
-    settled = (np.abs(z) < 0.02) & (np.abs(zb) < 0.02)
-    last_out = np.flatnonzero(~settled)
-    td = float(t[last_out[-1] + 1]) if len(last_out) and last_out[-1] + 1 < len(t) else (
-        float(t[0]) if not len(last_out) else float("nan"))
-    expect = 120.0
-    ok = np.isfinite(td) and abs(td - expect) <= 0.1 * expect
-    return Outcome(f"B and Q stay within 2 cm of the deployed plane z = 0 from t = {td:.4g} s",
+    d = h["s72_basic"]
+    t = d["t"]
+    a = d["D.x"][-1] / 4.0 - 0.25                    # deployed panel length from x_D = 1 + L^P
+    deployed = {"P": 1.0 + a, "B": 1.0 + 2 * a, "Q": 1.0 + 3 * a, "D": 1.0 + 4 * a}
+    near = np.all([np.abs(d[f"{k}.x"] - x) < 0.01 for k, x in deployed.items()], axis=0)
+    out = np.flatnonzero(~near)
+    td = float(t[out[-1] + 1]) if len(out) and out[-1] + 1 < len(t) else (
+        float(t[0]) if not len(out) else float("nan"))
+    ok = np.isfinite(td) and abs(td - 120.0) <= 12.0
+    return Outcome(f"x of P, B, Q, D within 1 cm of their deployed positions from t = {td:.4g} s",
                    verdict(ok))
 
 
 CLAIMS.append(Claim(
     "7.2.1-e", "Sec. 7.2.1, Fig. 24", "the solar array is fully deployed at t = 120 s",
-    "deployed := B and Q within 2 cm of the deployed plane z = 0 from then on (120 s +- 10 %)",
+    "deployed := the hinge points P, B, Q and the tip D within 1 cm of their deployed x from "
+    "then on (their z vibrates by centimetres about the thermally bent shape); 120 s +- 10 %",
     _deployed_time))
 
 
