@@ -207,13 +207,17 @@ CLAIMS.append(Claim(
 
 
 def _growth(run: str, column: str, positive: bool, t0: float | None = None,
-            t1: float | None = None):
+            refined: tuple[str, ...] = ()):
+    """Claim on the growth rate of a vibration after t0: > 0 beyond two errors (positive),
+    or 0 within two errors + 1e-4 1/s; the error adds the spread over ``refined`` runs."""
     def evaluate(h: "Histories") -> Outcome:
-        g = h.growth(run, column, t0, t1)
+        g = spread(h.growth(run, column, t0), [h.growth(r, column, t0) for r in refined if r in h])
+        bars = f" (fit error and the spread over {', '.join(refined)})" if refined else ""
+        text = f"growth of the {column} amplitude {g} 1/s{bars}"
         if positive:
-            return Outcome(f"growth of the {column} amplitude {g} 1/s", verdict(g.exceeds(0.0)))
-        flat = np.isfinite(g.value) and abs(g.value) <= 2 * g.error + 1e-4
-        return Outcome(f"growth of the {column} amplitude {g} 1/s", verdict(flat))
+            return Outcome(text, verdict(g.exceeds(0.0)))
+        return Outcome(text, verdict(bool(np.isfinite(g.value)
+                                          and abs(g.value) <= 2 * g.error + 1e-4)))
     return evaluate
 
 
@@ -243,6 +247,7 @@ RUNS["s711_rftc_nx32"] = Run("satellite_array", ("--model", "rftc", "--nx", "32"
                              ("--nx", "16"), cost=12)
 RUNS["s711_rftc_dt"] = Run("satellite_array", ("--model", "rftc", "--dt", "0.025", *T711),
                            ("--dt", "0.025"), cost=12)
+REFINED_711 = ("s711_rftc_nx32", "s711_rftc_dt")   # error bars of the Sec. 7.1.1 numbers
 FIGURES.append(Figure("fig13_rftc_rfct", "Fig. 13: w and T1 at P, RFTC vs RFCT", (
     ("w at P (m)", (Curve("s711_rftc", "P.w", "RFTC"), Curve("s711_rfct", "P.w", "RFCT", "--"),
                     Curve("s711_rftc_hub_shadow", "P.w", "RFTC, hub's shadow on the array", ":"))),
@@ -255,19 +260,6 @@ FIGURES.append(Figure("fig14_hub", "Fig. 14: hub v_z and omega_y, RFTC vs RFCT",
                          Curve("s711_rfct", "hub.wy", "RFCT", "--"))))))
 
 
-def _growth_with_bars(run: str, column: str, refined: tuple[str, ...], positive: bool):
-    def evaluate(h: "Histories") -> Outcome:
-        g = spread(h.growth(run, column, 5.0), [h.growth(r, column, 5.0) for r in refined
-                                                 if r in h])
-        if positive:
-            return Outcome(f"growth of the {column} amplitude {g} 1/s (fit error and the "
-                           f"spread over {', '.join(refined)})",
-                           verdict(g.exceeds(0.0)))
-        flat = np.isfinite(g.value) and abs(g.value) <= 2 * g.error + 1e-4
-        return Outcome(f"growth of the {column} amplitude {g} 1/s", verdict(flat))
-    return evaluate
-
-
 CLAIMS.append(Claim(
     "7.1.1-a", "Sec. 7.1.1, Fig. 13", "the RFCT model cannot reveal the thermally induced "
     "vibration: the vibration amplitude of the deflection is constant",
@@ -276,8 +268,7 @@ CLAIMS.append(Claim(
     "7.1.1-b", "Sec. 7.1.1, Fig. 13", "the vibration amplitudes of the deflection and the "
     "temperature gradient obtained by the RFTC model keep increasing",
     "growth rate of the w_P cycle amplitudes, RFTC, with the spread over a 2x finer mesh and "
-    "a 2x smaller step", _growth_with_bars("s711_rftc", "P.w", ("s711_rftc_nx32", "s711_rftc_dt"),
-                                           True)))
+    "a 2x smaller step", _growth("s711_rftc", "P.w", True, 5.0, REFINED_711)))
 CLAIMS.append(Claim(
     "7.1.1-b'", "Sec. 7.1.1, Fig. 13, Eq. (47) literally", "the same, with the paper's own "
     "through-thickness model (b1 = 0: T1 algebraic, no lag)",
@@ -286,12 +277,12 @@ CLAIMS.append(Claim(
 CLAIMS.append(Claim(
     "7.1.1-c", "Sec. 7.1.1, Fig. 13", "(the same for the temperature gradient)",
     "growth rate of the T1_P cycle amplitudes, RFTC",
-    _growth_with_bars("s711_rftc", "P.T1", ("s711_rftc_nx32", "s711_rftc_dt"), True)))
+    _growth("s711_rftc", "P.T1", True, 5.0, REFINED_711)))
 CLAIMS.append(Claim(
     "7.1.1-d", "Sec. 7.1.1, Fig. 14", "the vibration amplitudes of the angular velocity and "
     "the centroidal velocity of the satellite obtained by the RFTC model also keep increasing",
     "growth rate of the hub omega_y cycle amplitudes, RFTC",
-    _growth_with_bars("s711_rftc", "hub.wy", ("s711_rftc_nx32", "s711_rftc_dt"), True)))
+    _growth("s711_rftc", "hub.wy", True, 5.0, REFINED_711)))
 
 # ## Sec. 7.1.2: parameter analysis (Fig. 15)
 SWEEPS = {"solar-angle": ("45", "65", "80"), "specific-heat": ("460.5", "921", "1842"),
