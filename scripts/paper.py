@@ -235,7 +235,14 @@ CLAIMS.append(Claim(
     "6.2-c'", "Sec. 6.2, Fig. 11, Eq. (47) literally", "the same, with the paper's own "
     "through-thickness model (b1 = 0: T1 algebraic, no lag)",
     "growth rate of the w_P cycle amplitudes, literal Eq. (47)",
-    _growth("s62_coupled_literal", "P.w", True, 1.5)))
+    _growth("s62_coupled_literal", "P.w", True, 1.5),
+    reason="with b1 = 0 (Eq. 47 read literally) the T1 equation has no capacity: T1 "
+           "follows the incidence at once, the thermal moment is in phase with the deflection "
+           "(a change of stiffness that does no work over a cycle) and the amplitude does not "
+           "grow. The Galerkin T1 (docs/design.md, section 4) lags the motion by "
+           "rho c h^2/(12 kbar) = 0.19 s, and the lagged part of the moment does positive "
+           "work. Shown by the runs of this row and of the Galerkin row above (full 30 s "
+           "runs: -6.0e-4 +- 5e-5 1/s literal, +0.0263 +- 3e-6 1/s Galerkin)"))
 
 # ## Sec. 7.1.1: a satellite and array in sunlight (Figs. 13-14)
 T711 = ("--t-end", "100")
@@ -273,7 +280,9 @@ CLAIMS.append(Claim(
     "7.1.1-b'", "Sec. 7.1.1, Fig. 13, Eq. (47) literally", "the same, with the paper's own "
     "through-thickness model (b1 = 0: T1 algebraic, no lag)",
     "growth rate of the w_P cycle amplitudes, RFTC, literal Eq. (47)",
-    _growth("s711_rftc_literal", "P.w", True, 5.0)))
+    _growth("s711_rftc_literal", "P.w", True, 5.0),
+    reason="the mechanism of claim 6.2-c': without the T1 lag the thermal moment does no "
+           "work over a cycle (compare this row's run with s711_rftc)"))
 CLAIMS.append(Claim(
     "7.1.1-c", "Sec. 7.1.1, Fig. 13", "(the same for the temperature gradient)",
     "growth rate of the T1_P cycle amplitudes, RFTC",
@@ -608,7 +617,9 @@ CLAIMS.append(Claim(
     "thermal stress at 90 s and 120 s; after deployment the stress distribution of the four "
     "panels is relatively balanced", "largest von Mises stress (either face) of each panel "
     "in fields.xdmf at the output time nearest to 30, 60, 90, 120, 200 s: (1, 2) > (3, 4), then "
-    "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses))
+    "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses, reason="not yet investigated; a candidate is the stowed geometry: here the tip D "
+           "starts on the satellite's hinge line (s0 = 0, docs/deployment.md), the paper's "
+           "Eq. (55) starts D at s0 = 0.25 L^P cos(theta_0/2)"))
 
 
 def _both_elements(h: "Histories") -> Outcome:
@@ -622,8 +633,9 @@ CLAIMS.append(Claim(
     "7.2.1-c", "Sec. 7.2.1", "the deployment requires a combination of STS and STRS contact "
     "elements to avoid mutual penetration", "both the panel-panel (STS) and the panel-satellite "
     "(STRS) force are non-zero at some time", _both_elements,
-    reason="not yet investigated: STRS was never active in earlier runs; the paper's "
-           "s0 = 0.25 L^P cos(theta_0/2) as the initial x of D is a candidate configuration"))
+    reason="not yet investigated; a candidate is the stowed geometry: here the tip D "
+           "starts on the satellite's hinge line (s0 = 0, docs/deployment.md), the paper's "
+           "Eq. (55) starts D at s0 = 0.25 L^P cos(theta_0/2)"))
 
 
 def _converge_after_contact(h: "Histories") -> Outcome:
