@@ -346,7 +346,12 @@ CLAIMS.append(Claim(
     "7.1.2-b", "Sec. 7.1.2, Fig. 15a", "with the decrease of the solar angle, the thermally "
     "induced vibration also decreases", "growth rate of the omega_y cycle amplitudes at "
     "alpha_0 = 45, 65, 80 deg: increasing in alpha_0",
-    _sweep("solar-angle", "growth", "increasing")))
+    _sweep("solar-angle", "growth", "increasing"),
+    reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): the growth "
+           "rate is largest at 65 deg of the three angles (1.2e-3, 2.0e-3, 1.2e-3 1/s at 45, "
+           "65, 80 deg, errors ~9e-5): the paper's trend holds from 45 to 65 deg, not from 65 "
+           "to 80 deg. Why the growth falls again toward grazing incidence is not yet "
+           "investigated"))
 CLAIMS.append(Claim(
     "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
     "coefficient k/(rho c)), the thermally induced vibration also weakens",
