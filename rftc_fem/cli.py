@@ -34,6 +34,7 @@ from typing import Callable, NoReturn, Sequence
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from . import simulation
 from .checkpoint import CheckpointError, Schedule
 
 EXIT_OK, EXIT_CHECK, EXIT_USAGE, EXIT_SOLVE, EXIT_ERROR = 0, 1, 2, 3, 4
@@ -308,7 +309,11 @@ def _petsc_options_used():
 # ## Exit status
 def _interrupt(signum, frame) -> None:
     _state["signal"] = signum
-    raise KeyboardInterrupt(signal.Signals(signum).name)
+    name = signal.Signals(signum).name
+    if simulation.STOP.solving:   # inside PETSc: the time loop raises after the solve
+        simulation.STOP.signal = name
+        return
+    raise KeyboardInterrupt(name)
 
 
 def status_code(summary: object) -> int:

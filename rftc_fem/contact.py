@@ -210,6 +210,11 @@ class Contact:
             raise ValueError(f"points_per_axis must be a positive integer, got {points_per_axis!r}")
         if pattern not in ("proximity", "dense"):
             raise ValueError(f"contact pattern must be 'proximity' or 'dense', got {pattern!r}")
+        comm = next((b.mesh.comm for b in bodies if isinstance(b, Plate)), MPI.COMM_WORLD)
+        if pattern == "proximity" and comm.size > 1 and not compat.PARALLEL_REPREALLOCATION:
+            log.info("contact: dense pattern on %d ranks (no in-place re-preallocation of a "
+                     "distributed matrix with this PETSc)", comm.size)
+            pattern = "dense"
         self.dense = pattern == "dense"
         if not pairs:
             raise ValueError("Contact needs at least one contact pair (a scene without contact "

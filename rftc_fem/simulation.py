@@ -35,6 +35,21 @@ from .newton import NewtonSolver
 log = logging.getLogger(__name__)
 
 
+class StopRequest:
+    """A signal that asked the run to stop while a step was being solved.
+
+    An exception raised inside a PETSc callback (the residual or Jacobian of a solve) turns
+    into a PETSc error on PETSc 3.22, so the command line's handler only records the signal
+    while ``solving``; the time loop raises KeyboardInterrupt once the solve has returned.
+    """
+
+    signal: str | None = None
+    solving: bool = False
+
+
+STOP = StopRequest()
+
+
 @dataclass
 class RunStats:
     """Counters reported in summary.json."""
@@ -277,8 +292,14 @@ class Simulation:
                         newton.request_refresh()
                     h_solved = h_step
                 for newton in self.stages:
-                    with common.Timer("~rftc: newton"):
-                        rep = newton.solve()
+                    STOP.solving = True
+                    try:
+                        with common.Timer("~rftc: newton"):
+                            rep = newton.solve()
+                    finally:
+                        STOP.solving = False
+                    if STOP.signal is not None:
+                        raise KeyboardInterrupt(STOP.signal)
                     st.newton_iterations += rep.iterations
                     st.max_newton_iterations = max(st.max_newton_iterations, rep.iterations)
                     if not rep.converged:

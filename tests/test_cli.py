@@ -138,8 +138,8 @@ def test_petsc_arguments_and_their_use(monkeypatch):
     used (its value is in effect), a misspelt one does not."""
     monkeypatch.setattr(cli, "_given_petsc", [])
     p = cli.parser("test", "test", run_directory=False)
-    args = ["-rftc_t_snes_max_it", "7", "-rftc_t_snes_atol", "-1e-3", "-rftc_t_snes_maxit",
-            "3", "-options_left", "0"]
+    args = ["-rftc_t_snes_max_it", "7", "-rftc_t_snes_divergence_tolerance", "-1",
+            "-rftc_t_snes_maxit", "3", "-options_left", "0"]
     assert cli._petsc_arguments(p, args) == args
     opts = PETSc.Options()
     opts.insertString(" ".join(args[:6]))
@@ -151,7 +151,8 @@ def test_petsc_arguments_and_their_use(monkeypatch):
         assert cli.unused_petsc_options() == ["-rftc_t_snes_maxit"]
         snes.destroy()
     finally:
-        for name in ("rftc_t_snes_max_it", "rftc_t_snes_atol", "rftc_t_snes_maxit"):
+        for name in ("rftc_t_snes_max_it", "rftc_t_snes_divergence_tolerance",
+                     "rftc_t_snes_maxit"):
             opts.delValue(name)
 
 
