@@ -289,11 +289,13 @@ def test_killed_run_keeps_every_written_time_and_prints_no_compiler_lines(tmp_pa
 
 def test_compiler_lines_are_logged_at_debug_only(tmp_path, caplog):
     """The positive control of the console test: a fresh compile at DEBUG does log gcc's
-    command lines (so their absence above is the filter, not a cache hit)."""
+    command lines (so their absence above is the filter, not a cache hit). DOLFINx 0.9's
+    build (Debian 13) logs no command lines at any level: there only their absence counts."""
     msh = rectangle(MPI.COMM_SELF, 1.0, 1.0, 1, 1)
     V = compat.function_space(msh, compat.lagrange_element(msh, 1))
     u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
-    for level, expect in ((logging.WARNING, False), (logging.DEBUG, True)):
+    logs_commands = compat.DOLFINX_VERSION < (0, 8)
+    for level, expect in ((logging.WARNING, False), (logging.DEBUG, logs_commands)):
         caplog.clear()
         caplog.set_level(level)
         compat.form(u * v * ufl.dx, jit={"cache_dir": str(tmp_path / str(level))})
