@@ -35,7 +35,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -43,7 +43,7 @@ import numpy as np
 from mpi4py import MPI
 
 from rftc_fem import cli
-from rftc_fem.analysis import Measure, amplitude, cycles, first_time, growth_rate, \
+from rftc_fem.analysis import Measure, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -852,9 +852,6 @@ class Histories:
 
     def mean(self, name: str, column: str, t0: float | None = None) -> Measure:
         return mean(*self.xy(name, column), t0)
-
-    def amplitude(self, name: str, column: str, t0: float | None = None) -> Measure:
-        return amplitude(*self.xy(name, column), t0)
 
 
 def draw(fig: Figure, h: Histories, base: Path) -> str:
