@@ -23,17 +23,26 @@ x-distance of h_1 / h_3; see docs/deployment.md).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import ufl
 from mpi4py import MPI
 
+from forms.contact import ContactLaw
 from meshes import FoldedArray
 
+from .contact import Contact, ContactPair, RigidSurface
 from .hinges import GuideWire, Hinge, PrescribedDisplacement, body_hinge
-from .joints import RigidBodyTerm
+from .integrators import AlphaParameters
+from .joints import Clamp, RigidBodyTerm
+from .model import Model
 from .plate import Plate, rectangle
+from .probes import PlateProbes
 from .rigid import RigidBody
+from .shadow import ShadowCaster
+from .simulation import Simulation
+from .thermal import DEFAULT_SPACE, ThermalPlate
 
 DRIVES = {"basic": (12.0, 108.0, 120.0), "fast": (6.0, 54.0, 60.0), "slow": (18.0, 162.0, 180.0)}
 """(t1, t2, t3) of Eq. (55): the paper's basic drive and our fast (times x 0.5) and slow
@@ -79,30 +88,28 @@ class Deployment:
     """The assembled scene."""
 
     geometry: ArrayGeometry
-    panels: list
-    thermals: list
+    panels: list[Plate]
+    thermals: list[ThermalPlate]
     satellite: RigidBody
     terms: list
-    hinges: list
-    wires: list
+    hinges: list[Clamp | Hinge]
+    wires: list[GuideWire]
     drive: PrescribedDisplacement
-    simulation: object
+    simulation: Simulation
     dofs: int
-    probe_names: list
-    sample: object
-    shadow: object = None
+    probe_names: list[str]
+    sample: Callable[[], dict[str, float] | None]
+    shadow: ShadowCaster | None = None
     switches: dict = field(default_factory=dict)
-    contact: object = None
+    contact: Contact | None = None
 
     def max_hinge_violation(self) -> float:
         return max(h.max_violation() for h in self.hinges)
 
 
-def _contact(geo: "ArrayGeometry", panels, sat_term, law, band: float,
-             points_per_axis: int = 3):
+def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
+             law: ContactLaw | None, band: float, points_per_axis: int = 3) -> Contact:
     """The Sec. 7.2 contact term: panel k+1 (slave) on panel k, panels 1-2 on the satellite."""
-    from forms.contact import ContactLaw
-    from .contact import Contact, ContactPair, RigidSurface
     law = law or ContactLaw(eps_n=1e5, eps_t=1e5, mu_s=0.3, mu_d=0.3)
     a = geo.panel_length
     # near a shared hinge the stowed faces are closer than the thickness (gap s sin(theta0) <
@@ -120,6 +127,30 @@ def _contact(geo: "ArrayGeometry", panels, sat_term, law, band: float,
     surface = RigidSurface.box(sat_term, half_sizes=(1.0, 1.0, 1.0))
     pairs += [ContactPair(p.name, surface.name, law) for p in panels[:2]]
     return Contact([*panels, surface], pairs, points_per_axis=points_per_axis)
+
+
+def _constraints(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
+                 times: tuple[float, float, float]):
+    """(hinges, guide wires, drive) of Sec. 7.2: the hinge to the satellite and between
+    panels, the wires of B (free) and D (driven along x by d(t) of Eq. 55)."""
+    a, w, n = geo.panel_length, geo.width, geo.n_panels
+
+    def edge(x0):
+        return lambda x: np.isclose(x[0], x0)
+
+    hinges = [body_hinge(panels[0], 0, edge(0.0), sat_term, name="hinge0")]
+    hinges += [Hinge(panels[k], k, edge(a), panels[k + 1], k + 1, edge(0.0), name=f"hinge{k + 1}")
+               for k in range(n - 1)]
+    mid = 0.5 * w
+    kB = n // 2                                  # B = h_{n/2}: far edge of panel n/2
+    B0, B1 = geo.stowed_hinge(kB), geo.deployed_hinge(kB)
+    D0, D1 = geo.stowed_hinge(n), geo.deployed_hinge(n)
+    wires = [GuideWire(panels[kB - 1], kB - 1, (a, mid), B0, B1 - B0, name="wire_B"),
+             GuideWire(panels[n - 1], n - 1, (a, mid), D0, D1 - D0, name="wire_D")]
+    drv = PrescribedDisplacement(panels[n - 1], n - 1, (a, mid),
+                                 lambda t: drive(t, geo.length, geo.s0, *times),
+                                 (1.0, 0.0, 0.0), (geo.hinge_x, 0.0, 0.0), name="drive_D")
+    return hinges, wires, drv
 
 
 def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rftc", sun=None,
@@ -140,167 +171,117 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     of Eq. (55) instead of those of ``drive_name``. ``variant``, ``theta``: the heat model's
     T1 equation and theta-method (rftc_fem/thermal.py).
     """
-    from .assembly import MonolithicSystem
-    from .integrators import AlphaParameters, GeneralizedAlpha
-    from .probes import PlateProbes
-    from .simulation import Simulation
-    from .thermal import DEFAULT_SPACE, ThermalPlate
-
     if drive_name not in DRIVES:
         raise ValueError(f"drive must be one of {tuple(DRIVES)}, got {drive_name!r}")
     if int(ny) != ny or ny < 2 or ny % 2:
         raise ValueError(f"ny must be even (guide-wire points at mid-width), got {ny!r}")
     geo = geometry or ArrayGeometry()
-    a, w, n = geo.panel_length, geo.width, geo.n_panels
+    times = DRIVES[drive_name] if drive_times is None else drive_times
+    scene = Model(AlphaParameters(rho_inf))
+    # the panels, stowed (Fig. 20b), then the satellite: a 2 m cube whose motion is controlled
     panels = []
-    for k in range(n):
-        msh = rectangle(comm, a, w, nx, ny)
+    for k in range(geo.n_panels):
+        msh = rectangle(comm, geo.panel_length, geo.width, nx, ny)
         msh.name = f"panel{k + 1}_mesh"
         panels.append(Plate(msh, material, name=f"panel{k + 1}", initial=geo.stowed_map(k)))
+    alphas = [scene.plate(p).alpha for p in panels]
     sat = RigidBody("satellite", satellite_mass, satellite_inertia)
     for c in range(6):
         sat.prescribe(c, lambda t, v=float(sat.q[c]): v)
     sat_term = RigidBodyTerm(sat)
-
-    def edge(x0):
-        return lambda x: np.isclose(x[0], x0)
-
-    hinges = [body_hinge(panels[0], 0, edge(0.0), sat_term, name="hinge0")]
-    hinges += [Hinge(panels[k], k, edge(a), panels[k + 1], k + 1, edge(0.0), name=f"hinge{k + 1}")
-               for k in range(n - 1)]
-    mid = 0.5 * w
-    kB = n // 2                                  # B = h_{n/2}: far edge of panel n/2
-    B0, B1 = geo.stowed_hinge(kB), geo.deployed_hinge(kB)
-    D0, D1 = geo.stowed_hinge(n), geo.deployed_hinge(n)
-    wires = [GuideWire(panels[kB - 1], kB - 1, (a, mid), B0, B1 - B0, name="wire_B"),
-             GuideWire(panels[n - 1], n - 1, (a, mid), D0, D1 - D0, name="wire_D")]
-    t1, t2, t3 = DRIVES[drive_name] if drive_times is None else drive_times
-    s0 = geo.s0
-
-    def d_of_t(t):
-        return drive(t, geo.length, s0, t1, t2, t3)
-
-    drv = PrescribedDisplacement(panels[n - 1], n - 1, (a, mid), d_of_t, (1.0, 0.0, 0.0),
-                                 (geo.hinge_x, 0.0, 0.0), name="drive_D")
-
-    thermals = [ThermalPlate(p, thermal_material, model=model, sun=sun,
-                             space=temperature_space or DEFAULT_SPACE, variant=variant,
-                             theta=theta) for p in panels] \
-        if model != "rfc" else []
+    scene.body(sat_term)
+    # the panels' heat (Sec. 4)
+    thermals = [scene.add(ThermalPlate(p, thermal_material, model=model, sun=sun,
+                                       space=temperature_space or DEFAULT_SPACE,
+                                       variant=variant, theta=theta))
+                for p in panels] if model != "rfc" else []
     thermal_on = bool(thermals) and thermals[0].enabled
-    params = AlphaParameters(rho_inf)
-    alphas = [GeneralizedAlpha(p.r, params) for p in panels]
-    sat_alpha = sat.integrate(params)
-    unknowns = [p.r for p in panels] + ([th.T for th in thermals] if thermal_on else [])
-    residuals = [p.dynamic_residual(al.acceleration, al.velocity) for p, al in zip(panels, alphas)]
-    if thermal_on:
-        residuals += [th.residual() for th in thermals]
-    terms = [sat_term, *hinges, *wires, drv]
+    # hinges, guide wires and the drive of Eq. (55)
+    hinges, wires, drv = _constraints(geo, panels, sat_term, times)
+    for c in (*hinges, *wires, drv):
+        scene.add(c)
+    # contact between the panels and with the satellite (Sec. 3)
     band = 1.5 * material.thickness / np.sin(geo.theta0) if hinge_band is None else hinge_band
-    contact_term = _contact(geo, panels, sat_term, law, band, contact_points) \
+    contact_term = scene.add(_contact(geo, panels, sat_term, law, band, contact_points)) \
         if contact else None
-    if contact_term is not None:
-        terms.append(contact_term)
-    system = MonolithicSystem(unknowns, residuals, [], global_terms=terms)
-    integrators = alphas + [sat_alpha] + ([th.integrator for th in thermals] if thermal_on else [])
-    if contact_term is not None:
-        integrators.append(contact_term)  # commits / reverts the friction history
-
-    shadow = None
-    if thermal_on and shadowing:
-        from .shadow import ShadowCaster
-        half = 1.0  # satellite half size (2 m cube)
-        shadow = ShadowCaster(thermals, boxes=[(sat, -half * np.ones(3), half * np.ones(3))])
-
-    def before(t):
-        sat.set_time(t)
-        drv.set_time(t)
-
-    def after(t):
-        if shadow is not None:
-            shadow.update()  # c_s of the next step from this accepted step (one-step lag)
-
+    # the satellite's shadow on the panels (c_s of Eq. 36)
+    shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))])) \
+        if thermal_on and shadowing else None
     # modified Newton where it was measured to keep the probes (docs/benchmarks.md): the
     # mechanics alone; contact and the shadow's switching keep full Newton
     reuse = contact_term is None and model == "rfc"
-    sim = Simulation(system, integrators, before_step=before, after_step=after, prefix=prefix,
-                     newton_options={"jacobian_reuse": int(reuse)})
-    if shadow is not None:  # c_s is kept by the after-step hook: checkpointed with the state
-        from .checkpoint import FunctionState
-        sim.state_holders.append(FunctionState(*(th.shadow for th in thermals)))
-    after(0.0)
-    sat.set_time(0.0)
-    before(0.0)
-
-    # -- probes: P = h_1, B = h_2, Q = h_3, D = h_4 (tip), at mid-width ---------------------
-    pts = {"P": 0, "B": 1, "Q": 2, "D": n - 1} if n == 4 else {"P": 0, "B": kB - 1, "D": n - 1}
-    probes = {}
-    for name, k in pts.items():
-        q = {c: panels[k].r[i] for i, c in enumerate("xyz")}
-        q["vx"] = alphas[k].v_function[0]
-        if thermal_on:
-            q["T1"] = thermals[k].T[1]
-        probes[name] = PlateProbes(panels[k].mesh, {name: (a, mid)}, q)
-    names = []
-    for name, k in pts.items():
-        names += [f"{name}.{c}" for c in ("x", "z", "u", "v", "w", "vx")]
-        if thermal_on:
-            names.append(f"{name}.T1")
-    names += ["drive.d", "drive.error", "hinge.residual", "wire.residual"]
-    if contact_term is not None:
-        # panel-panel (STS) and panel-satellite (STRS) totals of the accepted state
-        sts = [isinstance(contact_term.bodies[p.master], Plate) for p in contact_term.pairs]
-        groups = {"sts": [p.label for p, s in zip(contact_term.pairs, sts) if s],
-                  "strs": [p.label for p, s in zip(contact_term.pairs, sts) if not s]}
-        names += [f"{g}.{c}" for g in groups
-                  for c in ("force", "penetration", "active", "slipping")]
-    state = {"t": 0.0}
-    original_before = before
-
-    def before_and_time(t):
-        state["t"] = t
-        original_before(t)
-
-    sim.before_step = before_and_time
-
-    def sample():
-        vals = {name: pr.values() for name, pr in probes.items()}
-        hres = max(h.max_violation() for h in hinges)
-        wres = max(max(wi.max_violation() for wi in wires), drv.max_violation())
-        contact_row = []
-        if contact_term is not None:
-            for labels in groups.values():
-                parts = [contact_term.summary(lb) for lb in labels]
-                contact_row += [float(sum(np.linalg.norm(q["normal_force"]) for q in parts)),
-                                max(0.0, -min(q["min_gap"] for q in parts)),
-                                sum(q["active"] for q in parts),
-                                sum(q["slipping"] for q in parts)]
-        if comm.rank != 0:
-            return None
-        row = []
-        for name, k in pts.items():
-            v = dict(zip(probes[name].names, vals[name]))
-            r = np.array([v[f"{name}.x"], v[f"{name}.y"], v[f"{name}.z"]])
-            u = r - geo.deployed_hinge(k + 1)
-            row += [r[0], r[2], u[0], u[1], u[2], v[f"{name}.vx"]]
-            if thermal_on:
-                row.append(v[f"{name}.T1"])
-        d = d_of_t(state["t"])
-        xD = dict(zip(probes["D"].names, vals["D"]))["D.x"]
-        row += [d, xD - geo.hinge_x - d, hres, wres, *contact_row]
-        return row
-
-    dofs = system.size
+    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": int(reuse)})
+    names, sample = _probes(geo, panels, alphas, thermals if thermal_on else [], hinges,
+                            wires, drv, contact_term)
     switches = {"model": model, "contact": "on" if contact else "off",
                 "thermal": "on" if thermal_on else "off", "drive": drive_name,
-                "drive_times": (t1, t2, t3), "s0": s0, "theta0_deg": np.rad2deg(geo.theta0),
-                "panels": n, "panel_length": a, "width": w, "nx": nx, "ny": ny,
-                "rho_inf": rho_inf, "shadowing": shadow is not None,
+                "drive_times": times, "s0": geo.s0, "theta0_deg": np.rad2deg(geo.theta0),
+                "panels": geo.n_panels, "panel_length": geo.panel_length, "width": geo.width,
+                "nx": nx, "ny": ny, "rho_inf": rho_inf, "shadowing": shadow is not None,
                 "sun_direction": None if sun is None else sun.direction,
                 "heat_variant": variant, "theta": theta}
     if contact_term is not None:
         cl = contact_term.pairs[0].law
         switches.update({"eps_n": cl.eps_n, "eps_t": cl.eps_t, "mu_s": cl.mu_s, "mu_d": cl.mu_d,
                          "contact_points": contact_points, "hinge_band": band})
-    return Deployment(geo, panels, thermals, sat, terms, hinges, wires, drv, sim, dofs, names,
-                      sample, shadow, switches, contact_term)
+    return Deployment(geo, panels, thermals, sat, scene.terms(), hinges, wires, drv, sim,
+                      sim.system.size, names, sample, shadow, switches, contact_term)
+
+
+def _probes(geo: ArrayGeometry, panels: list[Plate], alphas: list, thermals: list[ThermalPlate],
+            hinges: list, wires: list[GuideWire], drv: PrescribedDisplacement,
+            contact: Contact | None):
+    """(probe names, sampler) of Sec. 7.2: P = h_1, B = h_2, Q = h_3, D = h_4 (the tip) at
+    mid-width (position, displacement from the deployed place, velocity, T1), the drive and
+    its error, the constraint residuals, and with contact the panel-panel (STS) and
+    panel-satellite (STRS) totals of the accepted state."""
+    n, a, mid = geo.n_panels, geo.panel_length, 0.5 * geo.width
+    kB = n // 2
+    pts = {"P": 0, "B": 1, "Q": 2, "D": n - 1} if n == 4 else {"P": 0, "B": kB - 1, "D": n - 1}
+    probes = {}
+    for name, k in pts.items():
+        q = {c: panels[k].r[i] for i, c in enumerate("xyz")}
+        q["vx"] = alphas[k].v_function[0]
+        if thermals:
+            q["T1"] = thermals[k].T[1]
+        probes[name] = PlateProbes(panels[k].mesh, {name: (a, mid)}, q)
+    groups = {}
+    if contact is not None:
+        sts = [isinstance(contact.bodies[p.master], Plate) for p in contact.pairs]
+        groups = {"sts": [p.label for p, s in zip(contact.pairs, sts) if s],
+                  "strs": [p.label for p, s in zip(contact.pairs, sts) if not s]}
+    names = [f"{name}.{c}" for name in pts
+             for c in ("x", "z", "u", "v", "w", "vx", *(("T1",) if thermals else ()))]
+    names += ["drive.d", "drive.error", "hinge.residual", "wire.residual"]
+    names += [f"{g}.{c}" for g in groups for c in ("force", "penetration", "active", "slipping")]
+    comm = panels[0].mesh.comm
+
+    def sample() -> dict[str, float] | None:
+        vals = {name: pr.sample() for name, pr in probes.items()}
+        hres = max(h.max_violation() for h in hinges)
+        wres = max(max(wi.max_violation() for wi in wires), drv.max_violation())
+        totals = {}
+        for g, labels in groups.items():
+            parts = [contact.summary(lb) for lb in labels]
+            totals.update({
+                f"{g}.force": float(sum(np.linalg.norm(q["normal_force"]) for q in parts)),
+                f"{g}.penetration": max(0.0, -min(q["min_gap"] for q in parts)),
+                f"{g}.active": sum(q["active"] for q in parts),
+                f"{g}.slipping": sum(q["slipping"] for q in parts)})
+        if comm.rank != 0:
+            return None
+        row = {}
+        for name, k in pts.items():
+            v = vals[name]
+            r = np.array([v[f"{name}.x"], v[f"{name}.y"], v[f"{name}.z"]])
+            u = r - geo.deployed_hinge(k + 1)
+            row.update({f"{name}.x": r[0], f"{name}.z": r[2], f"{name}.u": u[0],
+                        f"{name}.v": u[1], f"{name}.w": u[2], f"{name}.vx": v[f"{name}.vx"]})
+            if thermals:
+                row[f"{name}.T1"] = v[f"{name}.T1"]
+        d = drv.value(drv.t)
+        row.update({"drive.d": d, "drive.error": vals["D"]["D.x"] - geo.hinge_x - d,
+                    "hinge.residual": hres, "wire.residual": wres, **totals})
+        return row
+
+    return names, sample

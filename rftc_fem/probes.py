@@ -62,3 +62,9 @@ class PlateProbes:
         total = np.zeros_like(local)
         self.comm.Reduce(local, total, op=MPI.SUM, root=0)
         return total.ravel() if self.comm.rank == 0 else None
+
+    def sample(self) -> dict[str, float] | None:
+        """``{name: value}`` of every probe (rank 0, in the order of ``names``); None on
+        other ranks (collective)."""
+        v = self.values()
+        return None if v is None else dict(zip(self.names, v))

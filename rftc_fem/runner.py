@@ -20,7 +20,7 @@ import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from dolfinx import common
@@ -47,7 +47,7 @@ class SceneOutput:
     """What a scene records: probe sampler, plates for XDMF, plots, model switches."""
 
     probe_names: Sequence[str]
-    sample: Callable[[], object]           # values in probe_names order (rank 0) or None
+    sample: Callable[[], Mapping[str, float] | None]  # {probe name: value} (rank 0) or None
     plates: Sequence = ()
     plots: Sequence[Plot] = ()
     switches: dict = field(default_factory=dict)
@@ -71,6 +71,17 @@ class _OutputState:
         for row in state["probes"]:
             self.csv.write(row[0], row[1:])
         self.counter["n"] = int(state["records"])
+
+
+def _row(sample: Mapping[str, float] | None, names: Sequence[str]) -> list[float] | None:
+    """The sampler's values in the order of the probe names (None off rank 0); a sampler
+    whose names are not ``names`` is an error."""
+    if sample is None:
+        return None
+    if list(sample) != list(names):
+        raise ValueError(f"the sampler returned the probes {list(sample)}, the scene declared "
+                         f"{list(names)}")
+    return list(sample.values())
 
 
 def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end: float,
@@ -132,7 +143,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
 
     def record(t: float) -> None:
         with common.Timer("~rftc: output"):
-            csv.write(t, output.sample())
+            csv.write(t, _row(output.sample(), output.probe_names))
             if fields is not None and counter["n"] % write_every == 0:
                 fields.write(t)
             counter["n"] += 1
@@ -141,17 +152,14 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
             while pending and t >= pending[0] - 1e-9 * max(1.0, abs(t)):
                 output.picture(t, out / f"picture_t{pending.pop(0):g}.png")
 
-    previous_after = sim.after_step
-
     def after(t: float) -> None:
-        previous_after(t)
         record(t)
         if ckwriter is not None and ckwriter.due(sim.stats.steps):
             with common.Timer("~rftc: output"):
                 ckwriter.write(stateful, t, sim.stats.steps, {
                     "restarts": restarts, "wall_time_s": wall0 + time.perf_counter() - start})
 
-    sim.after_step = after
+    sim.after_step.append(after)
     bar = None
     if progress and comm.rank == 0:
         from tqdm import tqdm

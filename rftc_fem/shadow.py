@@ -252,6 +252,19 @@ class ShadowCaster:
             out.append(tri[order].reshape(-1, 3, 3) @ self.frame.T)
         return out
 
+    def after_step(self, t: float) -> None:
+        """c_s of the next step from this accepted step (a one-step lag; Model role)."""
+        self.update()
+
+    def state(self) -> dict[str, np.ndarray]:
+        """c_s of every receiving plate (checkpoint: it is kept by the after-step work)."""
+        return {f"f{k}": rec.thermal.shadow.x.array for k, rec in enumerate(self.receivers)}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state`."""
+        for k, rec in enumerate(self.receivers):
+            rec.thermal.shadow.x.array[:] = state[f"f{k}"]
+
     def update(self) -> None:
         """Recompute c_s on every plate (collective)."""
         with common.Timer("~rftc: shadow"):

@@ -10,10 +10,15 @@ second-order fields (Noels et al. [55]): a step whose estimate exceeds ``tol`` i
 and every step is resized by h_new = h * min(1.5, max(0.2, 0.8 (tol/err)^(1/3))), never beyond
 the requested dt.
 
-Step limiters: an integrator or global term with a ``max_step()`` method (e.g. ``Contact``,
-which resolves impacts) is asked after each converged Newton solve for the largest step the
-trial state admits; a longer step is rejected and retried at that size (not below dt_min), and
-grows back like a step halved after a Newton failure.
+Step limiters (by default every integrator or global term with a ``max_step()`` method, e.g.
+``Contact``, which resolves impacts) are asked after each converged Newton solve for the
+largest step the trial state admits; a longer step is rejected and retried at that size (not
+below dt_min), and grows back like a step halved after a Newton failure.
+
+Hooks are lists: ``before_step`` (time-dependent data of the step being solved) and
+``after_step`` (work on an accepted step, outputs); a caller adds its own with ``append``.
+A scene is usually built by ``rftc_fem.model.Model``, which fills them from the roles of the
+objects added to it.
 """
 from __future__ import annotations
 
@@ -21,6 +26,8 @@ import logging
 import time
 from dataclasses import dataclass
 from typing import Callable, Sequence
+
+Hook = Callable[[float], None]
 
 import numpy as np
 from dolfinx import common
@@ -81,18 +88,23 @@ class Simulation:
     """Step the coupled system from t0 to t_end.
 
     ``integrators``: GeneralizedAlpha / ThetaMethod states of the unknowns, in the order of
-    ``system.unknowns``. ``before_step(t_new)`` updates time-dependent data (loads,
-    prescribed motions, Dirichlet values); ``after_step(t)`` records outputs.
+    ``system.unknowns`` (and other time-stepped state, e.g. the contact history).
+    ``before_step``: hooks ``f(t_new)`` called in order before each step is solved (loads,
+    prescribed motions, Dirichlet values); ``after_step``: hooks ``f(t)`` called in order
+    after each accepted step (the shadow update, outputs). ``limiters``: objects with
+    ``max_step()`` (default: the integrators and global terms that have one).
     ``state_holders``: objects with ``state()`` / ``set_state()`` whose state the hooks keep
     (e.g. the shadow field c_s), checkpointed with the integrators (rftc_fem/checkpoint.py).
     """
 
     def __init__(self, system: MonolithicSystem,
                  integrators: Sequence[GeneralizedAlpha | ThetaMethod],
-                 before_step: Callable[[float], None] | None = None,
-                 after_step: Callable[[float], None] | None = None,
+                 before_step: Sequence[Hook] | Hook = (),
+                 after_step: Sequence[Hook] | Hook = (),
                  prefix: str = "rftc_", newton_options: dict | None = None,
-                 stages: Sequence[NewtonSolver] | None = None) -> None:
+                 stages: Sequence[NewtonSolver] | None = None,
+                 limiters: Sequence | None = None,
+                 state_holders: Sequence = ()) -> None:
         self.system = system
         self.integrators = list(integrators)
         # ``stages``: Newton solves done in turn each step (a staggered scheme); by default
@@ -100,15 +112,25 @@ class Simulation:
         self.stages = list(stages) if stages else [
             NewtonSolver(system, prefix=prefix, options=newton_options)]
         self.newton = self.stages[-1]
-        self.before_step = before_step or (lambda t: None)
-        self.after_step = after_step or (lambda t: None)
+        self.before_step: list[Hook] = [before_step] if callable(before_step) \
+            else list(before_step)
+        self.after_step: list[Hook] = [after_step] if callable(after_step) else list(after_step)
         self.stats = RunStats()
         self.loop: LoopState | None = None
-        self.state_holders: list = []
+        self.state_holders: list = list(state_holders)
         self.comm: MPI.Comm = system.x.getComm().tompi4py()
-        limiters = [o for o in (*self.integrators, *system.terms) if hasattr(o, "max_step")]
+        if limiters is None:
+            limiters = [o for o in (*self.integrators, *system.terms) if hasattr(o, "max_step")]
         self.limiters = [o for k, o in enumerate(limiters)
                          if not any(o is other for other in limiters[:k])]
+
+    def _before(self, t: float) -> None:
+        for hook in self.before_step:
+            hook(t)
+
+    def _after(self, t: float) -> None:
+        for hook in self.after_step:
+            hook(t)
 
     def state(self) -> dict[str, np.ndarray]:
         """Loop state and run counters (checkpoint); integrators hold the fields' history."""
@@ -150,7 +172,7 @@ class Simulation:
         system, alphas = self.system, [it for it in self.integrators
                                        if isinstance(it, AlphaArrays)]
         x0, b, vx = system.x.duplicate(), system.b.duplicate(), system.x.duplicate()
-        self.before_step(t0)
+        self._before(t0)
         system.apply_bcs()
         system.gather(x0)
         fields = {id(al.function): al for al in alphas if isinstance(al, GeneralizedAlpha)}
@@ -203,7 +225,7 @@ class Simulation:
         # second differences: constraint rows along q_0 + qd_0 t, held rows of their values
         xs = []
         for step in (-tau, 0.0, tau):
-            self.before_step(t0 + step)
+            self._before(t0 + step)
             system.apply_bcs()
             xh = x0.duplicate()
             system.gather(xh)
@@ -244,7 +266,7 @@ class Simulation:
         for it in self.integrators:      # drop trial states (contact) of the evaluations
             if not isinstance(it, AlphaArrays):
                 it.restore()
-        self.before_step(t0)
+        self._before(t0)
         for m in (A, J0, x0, b, vx, lam, free, rhs, y, *[v for pair in xs for v in pair], *d2):
             m.destroy()
 
@@ -286,7 +308,7 @@ class Simulation:
                     h_step = t_end - t
                 for it in self.integrators:
                     it.prepare(h_step)
-                self.before_step(t + h_step)
+                self._before(t + h_step)
                 if h_step != h_solved:  # the Jacobian's inertia scales with 1/h^2
                     for newton in self.stages:
                         newton.request_refresh()
@@ -347,7 +369,7 @@ class Simulation:
                 if tol is None and h < dt and good >= grow_after:
                     h, good = min(dt, 2.0 * h), 0
                 self.loop = LoopState(t, h, good)
-                self.after_step(t)
+                self._after(t)
                 if progress is not None:
                     progress(t)
             else:

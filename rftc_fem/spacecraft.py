@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import ufl
@@ -9,9 +10,15 @@ from mpi4py import MPI
 
 from forms.plate import PlateMaterial
 
+from .integrators import AlphaParameters, GeneralizedAlpha
 from .joints import Clamp, RigidBodyTerm
+from .model import Model
 from .plate import Plate, rectangle
+from .probes import PlateProbes
 from .rigid import RigidBody
+from .shadow import ShadowCaster
+from .simulation import Simulation
+from .thermal import DEFAULT_SPACE, ThermalPlate
 
 
 @dataclass
@@ -97,13 +104,13 @@ class Satellite:
     """The assembled satellite scene: hub + array (+ heat model), its simulation, probes."""
 
     parts: HubArray
-    thermal: object
-    simulation: object
-    alpha: object
+    thermal: ThermalPlate
+    simulation: Simulation
+    alpha: GeneralizedAlpha
     dofs: int
-    probe_names: list
-    sample: object
-    shadow: object = None
+    probe_names: list[str]
+    sample: Callable[[], dict[str, float] | None]
+    shadow: ShadowCaster | None = None
 
 
 def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: str,
@@ -118,66 +125,54 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
     (Sec. 7.1.3); otherwise the hub floats freely. ``shadowing``: the hub (a 2 m cube) casts
     its shadow on the array (c_s of Eq. 36, rftc_fem/shadow.py), updated after each accepted
-    step; with the sun's in-plane component toward the hub it covers the root region. Probes: P at the array's free corner
-    (P.w in the hub frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular
-    velocity about y_c), plus the clamp's constraint residual.
+    step; with the sun's in-plane component toward the hub it covers the root region.
+    Probes: P at the array's free corner (P.w in the hub frame, Eq. 53; P.T0, P.T1),
+    hub.vz, hub.wy (body-frame angular velocity about y_c), plus the clamp's constraint
+    residual.
     """
-    from .assembly import MonolithicSystem
-    from .shadow import ShadowCaster
-    from .integrators import AlphaParameters, GeneralizedAlpha
-    from .probes import PlateProbes
-    from .simulation import Simulation
-    from .thermal import DEFAULT_SPACE, ThermalPlate, coupled_residuals
-
     parts = hub_and_array(comm, material, length, width, nx, ny, hub_mass=hub_mass,
                           hub_inertia=hub_inertia)
     plate, hub = parts.plate, parts.hub
     if prescribed_motion is not None:
         for k in range(6):
             hub.prescribe(k, lambda t, k=k: float(np.concatenate(prescribed_motion(t))[k]))
-    thermal = ThermalPlate(plate, thermal_material, model=model, sun=sun,
-                           space=temperature_space or DEFAULT_SPACE, variant=variant,
-                           theta=theta, ambient_temperature=ambient_temperature)
-    params = AlphaParameters(rho_inf)
-    alpha = GeneralizedAlpha(plate.r, params)
-    hub_alpha = hub.integrate(params)
-    unknowns, residuals = coupled_residuals(plate, thermal, alpha)
-    system = MonolithicSystem(unknowns, residuals, [], global_terms=parts.terms)
-    integrators = [alpha, hub_alpha] + ([thermal.integrator] if thermal.enabled else [])
+    scene = Model(AlphaParameters(rho_inf))
+    array = scene.plate(plate)
+    scene.body(parts.hub_term)
+    thermal = scene.add(ThermalPlate(plate, thermal_material, model=model, sun=sun,
+                                     space=temperature_space or DEFAULT_SPACE,
+                                     variant=variant, theta=theta,
+                                     ambient_temperature=ambient_temperature))
+    scene.add(parts.clamp)
     shadow = None
     if shadowing and thermal.enabled:
         half = np.ones(3)                      # the 2 m cube of hub_and_array
-        shadow = ShadowCaster([thermal], boxes=[(hub, -half, half)])
-
-    def after(t: float) -> None:
-        if shadow is not None:
-            shadow.update()  # c_s of the next step from this accepted step (one-step lag)
-
+        shadow = scene.add(ShadowCaster([thermal], boxes=[(hub, -half, half)]))
     # modified Newton for the free-floating satellite without shadow, where it was measured
     # to keep the probes (docs/benchmarks.md)
     reuse = prescribed_motion is None and shadow is None
-    sim = Simulation(system, integrators, before_step=hub.set_time, after_step=after,
-                     prefix=prefix, newton_options={"jacobian_reuse": int(reuse)})
-    hub.set_time(0.0)
-    after(0.0)
-    x0 = 0.5 * 2.0
-    corner = (length, width)
-    X_P = np.array([x0 + length, 0.5 * width, 0.0])  # undeformed P in the hub frame
+    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": int(reuse)})
+    names, sample = _satellite_probes(plate, hub, thermal, parts.clamp, length, width)
+    return Satellite(parts, thermal, sim, array.alpha, sim.system.size, names, sample, shadow)
+
+
+def _satellite_probes(plate: Plate, hub: RigidBody, thermal: ThermalPlate, clamp: Clamp,
+                      length: float, width: float):
+    """(probe names, sampler) of the satellite scene (see ``satellite``)."""
+    X_P = np.array([1.0 + length, 0.5 * width, 0.0])  # undeformed P in the hub frame
     q = {"x": plate.r[0], "y": plate.r[1], "z": plate.r[2], **thermal.quantities()}
-    probes = PlateProbes(plate.mesh, {"P": corner}, q)
-    names = ["P.w", "P.u", "P.v", *[n for n in probes.names if n.split(".")[1] in ("T0", "T1")],
-             "hub.vz", "hub.wy", "hub.theta_y", "clamp.residual"]
+    probes = PlateProbes(plate.mesh, {"P": (length, width)}, q)
+    temps = [n for n in probes.names if n.split(".")[1] in ("T0", "T1")]
+    names = ["P.w", "P.u", "P.v", *temps, "hub.vz", "hub.wy", "hub.theta_y", "clamp.residual"]
 
-    def sample():
-        vals = probes.values()
-        res = parts.clamp.max_violation()
-        if vals is None:
+    def sample() -> dict[str, float] | None:
+        d = probes.sample()
+        res = clamp.max_violation()
+        if d is None:
             return None
-        d = dict(zip(probes.names, vals))
         u = deflection_in_body_frame(hub, [d["P.x"], d["P.y"], d["P.z"]], X_P)
-        qd = hub.velocity()
-        w = hub.angular_velocity()
-        temps = [d[n] for n in probes.names if n.split(".")[1] in ("T0", "T1")]
-        return [u[2], u[0], u[1], *temps, qd[2], w[1], hub.q[4], res]
+        return {"P.w": u[2], "P.u": u[0], "P.v": u[1], **{n: d[n] for n in temps},
+                "hub.vz": hub.velocity()[2], "hub.wy": hub.angular_velocity()[1],
+                "hub.theta_y": hub.q[4], "clamp.residual": res}
 
-    return Satellite(parts, thermal, sim, alpha, system.size, names, sample, shadow)
+    return names, sample

@@ -27,7 +27,8 @@ from forms.heat import ThermalMaterial
 from . import cli, compat
 from .tables import SEC6_PLATE
 from .elements import cell_frame, hermite_interpolate
-from .integrators import ThetaMethod
+from .integrators import AlphaParameters, ThetaMethod
+from .model import Model
 from .plate import Plate, material_constants
 
 log = logging.getLogger(__name__)
@@ -248,6 +249,14 @@ class ThermalPlate:
             self.T.interpolate(compat.expression(builder(X), pts))
         self.integrator.set_initial()
 
+    def residual_fields(self) -> list[tuple[fem.Function, ufl.Form]]:
+        """(T, heat residual) for the monolithic system (Model role); none for RFC."""
+        return [(self.T, self.residual())] if self.enabled else []
+
+    def time_integrators(self) -> list[HeatIntegrator]:
+        """The theta-method state of T (Model role); none for RFC."""
+        return [self.integrator] if self.enabled else []
+
     def quantities(self) -> dict:
         """UFL expressions for probes and XDMF output."""
         return {} if not self.enabled else {"T0": self.T[0], "T1": self.T[1]}
@@ -299,20 +308,17 @@ def thermal_simulation(plate: Plate, thermal: ThermalPlate, bcs, rho_inf: float 
     Jacobian (Eq. 69); ``"staggered"``: heat with r_n, then mechanics (``staggered_simulation``).
     The RFC model (no temperatures) has the plate alone.
     """
-    from .assembly import MonolithicSystem
-    from .integrators import AlphaParameters, GeneralizedAlpha
-    from .simulation import Simulation
     if coupling not in COUPLINGS:
         raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
-    alpha = GeneralizedAlpha(plate.r, AlphaParameters(rho_inf))
+    scene = Model(AlphaParameters(rho_inf))
+    alpha = scene.plate(plate, gravity).alpha
     alpha.set_initial(acceleration=plate.initial_acceleration(list(bcs), gravity))
     dofs = plate.num_dofs + thermal.num_dofs
     if coupling == "staggered" and thermal.enabled:
         return staggered_simulation(plate, thermal, alpha, bcs, gravity, prefix), alpha, dofs
-    unknowns, residuals = coupled_residuals(plate, thermal, alpha, gravity)
-    system = MonolithicSystem(unknowns, residuals, bcs)
-    integrators = [alpha] + ([thermal.integrator] if thermal.enabled else [])
-    return Simulation(system, integrators, prefix=prefix), alpha, dofs
+    scene.add(thermal)
+    scene.fix(*bcs)
+    return scene.finalize(prefix=prefix), alpha, dofs
 
 
 # -- command line shared by the thermal scripts --------------------------------------------

@@ -55,13 +55,11 @@ def worker(args: argparse.Namespace) -> None:
                        contact=True, temperature_space=args.temperature_space)
     sim = scene.simulation
     rows = []
-    after = sim.after_step
 
     def record(t):
-        after(t)
-        rows.append([t, *scene.sample()])
+        rows.append([t, *scene.sample().values()])
 
-    sim.after_step = record
+    sim.after_step.append(record)
     profiling.start()
     before = profiling.breakdown()
     stats = sim.run(0.0, args.t_end, args.dt)

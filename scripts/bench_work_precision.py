@@ -63,7 +63,7 @@ def implicit_run(args, dt: float, coupling: str = "monolithic", tol: float | Non
         ts.append(t)
         ws.append(0.0 if v is None else float(v[0]))
 
-    sim.after_step = after
+    sim.after_step.append(after)
     start = time.perf_counter()
     st = sim.run(0.0, args.t_end, dt, tol=tol)
     wall = time.perf_counter() - start

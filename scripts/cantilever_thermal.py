@@ -101,7 +101,7 @@ def main(args: argparse.Namespace) -> dict:
     probes = PlateProbes(plate.mesh, {"P": (L, W)},
                          {**thermal.quantities(), "w": plate.r[2] - plate.R[2]})
     output = SceneOutput(
-        probe_names=probes.names, sample=probes.values, plates=[plate],
+        probe_names=probes.names, sample=probes.sample, plates=[plate],
         scalars={plate.name: thermal.quantities()},
         plots=[Plot("temperature.png", ["P.T1"], f"Cantilevered plate, {args.flux} flux",
                     ["T1 at P (K/m)"])] * thermal.enabled +

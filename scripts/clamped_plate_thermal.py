@@ -64,7 +64,7 @@ def main(args: argparse.Namespace) -> dict:
     probes = PlateProbes(plate.mesh, {"P": (0.5 * L, 0.5 * W)},
                          {**thermal.quantities(), "w": plate.r[2] - plate.R[2]})
     output = SceneOutput(
-        probe_names=probes.names, sample=probes.values, plates=[plate],
+        probe_names=probes.names, sample=probes.sample, plates=[plate],
         scalars={plate.name: thermal.quantities()},
         plots=[Plot("temperature.png", ["P.T0", "P.T1"], "Plate clamped at two sides (Fig. 7)",
                     ["T0 at P (K)", "T1 at P (K/m)"])] * thermal.enabled +

@@ -62,9 +62,9 @@ def main(out: Path = Path("results/heavy_cantilever"), t_end: float = 4.0, dt: f
     e0 = compat.assemble_scalar(energy)
 
     def sample():
-        vals = probes.values()
+        vals = probes.sample()
         e = compat.assemble_scalar(energy)
-        return None if vals is None else [*vals, e - e0]
+        return None if vals is None else {**vals, "energy_change": e - e0}
 
     output = SceneOutput(
         probe_names=[*probes.names, "energy_change"], sample=sample, plates=[plate],

@@ -93,7 +93,8 @@ def run(out: Path, nx: int = 10, width: float = 0.5, dt: float = 0.01, t_end: fl
         if vals is None:
             return None
         u = deflection_in_body_frame(hub, vals, X_tip)
-        return [u[2], u[0], hub.angular_velocity()[1], spin_rate(hub.t), res]
+        return {"tip.w": u[2], "tip.u": u[0], "hub.wy": hub.angular_velocity()[1],
+                "omega_prescribed": spin_rate(hub.t), "clamp.residual": res}
 
     output = SceneOutput(
         ["tip.w", "tip.u", "hub.wy", "omega_prescribed", "clamp.residual"], sample,

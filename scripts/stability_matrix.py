@@ -164,8 +164,10 @@ def plate_on_plane(out: Path, quick: bool, eps: float, v0: float = 0.05,
 
     def sample():
         s = contact.summary()
-        values = [compat.assemble_scalar(mean_w), compat.assemble_scalar(mean_vz),
-                  max(0.0, -s["min_gap"]), s["normal_force"][2], s["active"]]
+        values = {"mean_w": compat.assemble_scalar(mean_w),
+                  "mean_vz": compat.assemble_scalar(mean_vz),
+                  "penetration": max(0.0, -s["min_gap"]), "normal_force": s["normal_force"][2],
+                  "active": s["active"]}
         return values if MPI.COMM_WORLD.rank == 0 else None
 
     t_end = t_end or (0.25 if quick else 0.5)
@@ -416,9 +418,9 @@ def deploy(out: Path, quick: bool, theta0: float) -> None:
     def sample():
         row = scene.sample()
         s = contact.summary()
-        extra = [float(np.linalg.norm(s["normal_force"])), s["active"],
-                 max(0.0, -s["min_gap"])]
-        return None if row is None else [*row, *extra]
+        extra = {"contact.normal": float(np.linalg.norm(s["normal_force"])),
+                 "contact.active": s["active"], "contact.penetration": max(0.0, -s["min_gap"])}
+        return None if row is None else {**row, **extra}
 
     output = SceneOutput([*scene.probe_names, "contact.normal", "contact.active",
                           "contact.penetration"], sample, switches=scene.switches)
@@ -471,10 +473,10 @@ def eclipse(out: Path, quick: bool) -> None:
     def sun_switch(t: float) -> None:
         thermal.solar_flux.value = args.q_t if t < e["t_s"] - 1e-9 else 0.0
 
-    sim.before_step = sun_switch
+    sim.before_step.append(sun_switch)
     probes = PlateProbes(plate.mesh, {"P": (args.length, args.width)},
                          {**thermal.quantities(), "w": plate.r[2] - plate.R[2]})
-    output = SceneOutput(probes.names, probes.values, switches={**e, "q_t": args.q_t})
+    output = SceneOutput(probes.names, probes.sample, switches={**e, "q_t": args.q_t})
     run_scene(f"stability/{out.name}", sim, output, out, t_end, args.dt, dofs, progress=False)
 
 
@@ -533,7 +535,7 @@ def diverging(out: Path, quick: bool) -> None:
     probes = PlateProbes(plate.mesh, {"P": (1.0, 0.05)}, {"w": plate.r[2] - plate.R[2]})
     dt = 0.01
     run_scene(f"stability/{out.name}", Simulation(system, [alpha]),
-              SceneOutput(probes.names, probes.values, switches={"pressure": 1e8}), out, 0.1,
+              SceneOutput(probes.names, probes.sample, switches={"pressure": 1e8}), out, 0.1,
               dt, system.size, progress=False, dt_min=dt / 4)
 
 

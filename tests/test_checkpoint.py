@@ -213,7 +213,7 @@ def test_contact_history_round_trip(tmp_path):
         if writer.due(sim.stats.steps):
             writer.write(parts, t, sim.stats.steps, {"restarts": 0})
 
-    sim.after_step = after
+    sim.after_step.append(after)
     sim.run(0.0, 0.03, dt)
     ck = checkpoint.load(tmp_path)
     assert ck.header["step"] == 4
