@@ -6,6 +6,7 @@ from .elements import MeshNotSupportedError, cell_frame, hermite_interpolate, po
 from .hinges import (EdgeMoment, FixedPoint, GuideWire, Hinge, PrescribedDisplacement,
                      TorsionalSpring, body_hinge)
 from .integrators import AlphaParameters, GeneralizedAlpha, ThetaMethod
+from .model import BodyDynamics, Model, PlateDynamics
 from .newton import NewtonSolver
 from .plate import Plate, rectangle
 from .probes import PlateProbes
@@ -13,7 +14,7 @@ from .shadow import ShadowCaster
 from .simulation import Simulation, solve_static
 from .thermal import staggered_simulation, Sun, ThermalPlate, temperature_space, thermal_simulation
 
-__all__ = ["AlphaParameters", "ArrayGeometry", "Contact", "ContactPair", "EdgeMoment",
+__all__ = ["AlphaParameters", "ArrayGeometry", "BodyDynamics", "Model", "PlateDynamics", "Contact", "ContactPair", "EdgeMoment",
            "FixedPoint", "GeneralizedAlpha", "GuideWire", "Hinge", "PrescribedDisplacement", "ShadowCaster",
            "TorsionalSpring", "body_hinge", "deployment",
            "MeshNotSupportedError", "MonolithicSystem", "NewtonSolver", "Plate", "PlateProbes",

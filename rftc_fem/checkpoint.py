@@ -9,7 +9,7 @@ reproduces the uninterrupted run bit for bit:
 - every integrator's history (``state()``): generalized-alpha q_n, qd_n, qdd_n, a_n
   (Eqs. 56-58), the theta method's p_n with the configuration and loads at t_n (Eq. 68),
   the contact history (contact points, tangential tractions, Sec. 3);
-- the objects in ``Simulation.state_holders`` (the shadow field c_s of Eq. 36);
+- the objects in ``Simulation.state_holders`` (the ``ShadowCaster``'s c_s of Eq. 36);
 - the loop state (time, next step size, growth counter) and the run counters;
 - whatever the caller adds (``run_scene``: the probe rows so far and output counters).
 
@@ -38,7 +38,6 @@ from pathlib import Path
 from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
-from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -64,20 +63,6 @@ class Stateful(Protocol):
 
     def state(self) -> dict[str, np.ndarray]: ...
     def set_state(self, state: dict[str, np.ndarray]) -> None: ...
-
-
-class FunctionState:
-    """Stateful view of Functions a hook keeps up to date (e.g. ThermalPlate.shadow)."""
-
-    def __init__(self, *functions: fem.Function) -> None:
-        self.functions = list(functions)
-
-    def state(self) -> dict[str, np.ndarray]:
-        return {f"f{k}": f.x.array for k, f in enumerate(self.functions)}
-
-    def set_state(self, state: dict[str, np.ndarray]) -> None:
-        for k, f in enumerate(self.functions):
-            f.x.array[:] = state[f"f{k}"]
 
 
 class SystemState:

@@ -123,7 +123,7 @@ class ThermalPlate:
 
     Time-dependent loads (an eclipse, a varying flux): set ``solar_flux``, ``prescribed_top``,
     ``prescribed_bottom`` or ``source`` (``fem.Constant``, the values at t_{n+1}) in the
-    simulation's ``before_step(t_new)``; the load at t_n of the theta-method keeps the value
+    simulation's ``before_step`` hooks (``f(t_new)``); the load at t_n of the theta-method keeps the value
     of the last accepted step (``HeatIntegrator.loads``).
     """
 
