@@ -146,3 +146,14 @@ def test_model_equals_hand_assembled_simulation():
     assert np.abs(states[0][0]).max() > 1e-4 and states[0][1][4] > 1e-4   # it moved
     for a, b in zip(*states):
         assert np.array_equal(a, b)
+
+
+def test_sampler_with_other_names_than_declared_is_refused():
+    """run_scene's recorder takes a sampler's {name: value} in the declared order and refuses
+    one whose names differ (a missing, extra or reordered probe)."""
+    from rftc_fem.runner import _row
+    assert _row({"a": 1.0, "b": 2.0}, ["a", "b"]) == [1.0, 2.0]
+    assert _row(None, ["a", "b"]) is None                  # other ranks
+    for wrong in ({"b": 2.0, "a": 1.0}, {"a": 1.0}, {"a": 1.0, "b": 2.0, "c": 3.0}):
+        with pytest.raises(ValueError, match="the sampler returned the probes"):
+            _row(wrong, ["a", "b"])
