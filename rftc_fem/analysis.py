@@ -7,6 +7,8 @@ its mean, then in each whole period a least-squares fit y = a + b (t - t_0) + c 
 - ``growth_rate``: slope of log(amplitude) against time, with the standard error of the
   regression slope (the fit uncertainty);
 - ``amplitude`` and ``mean``: averages over the cycles with the standard error of the mean;
+- ``amplitude_growth``: the growth rate of the cycle amplitudes without error bar (the
+  scripts' checks), ``crossing_frequency``: the mean frequency from the up-crossings;
 - ``spread``: a discretisation error bar, the largest difference between the value on the
   base run and on refined runs (finer mesh, smaller step).
 
@@ -47,6 +49,10 @@ class Measure:
 
 
 NAN = Measure(float("nan"), float("nan"))
+
+BETA_L = (1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349)
+"""Cantilever eigenvalues beta_i l (cos b cosh b = -1): f_i = (beta_i l)^2 / (2 pi l^2)
+sqrt(D / (rho h)) of a clamped-free strip."""
 
 
 @dataclass(frozen=True)
@@ -211,3 +217,45 @@ def spread(base: Measure, refined: Iterable[Measure]) -> Measure:
     """``base`` with the largest difference to the refined runs' values added to its error."""
     diffs = [abs(m.value - base.value) for m in refined if np.isfinite(m.value)]
     return base.with_error(max(diffs, default=0.0))
+
+
+def amplitude_growth(t: np.ndarray, w: np.ndarray, skip: float = 0.0):
+    """(growth rate 1/s, cycle amplitudes, their times, period) of the dominant oscillation.
+
+    The period comes from the up-crossings of w - mean(w) after ``skip`` s; in each whole
+    period a least-squares fit w = a + b cos(omega t) + c sin(omega t) gives the amplitude
+    sqrt(b^2 + c^2), so a drifting mean and higher modes (which the step-like heating also
+    excites) hardly count. Growth rate = slope of log(amplitude) against time.
+    """
+    keep = t >= skip
+    t, w = t[keep], w[keep]
+    s = w - w.mean()
+    k = np.where((s[:-1] < 0.0) & (s[1:] >= 0.0))[0]
+    if len(k) < 3:
+        return float("nan"), np.array([]), np.array([]), float("nan")
+    tc = t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
+    period = (tc[-1] - tc[0]) / (len(tc) - 1)
+    om = 2.0 * np.pi / period
+    amp, ta = [], []
+    for t0 in np.arange(t[0], t[-1] - period + 1e-12, period):
+        m = (t >= t0) & (t < t0 + period)
+        A = np.stack([np.ones(m.sum()), t[m] - t0, np.cos(om * t[m]), np.sin(om * t[m])],
+                     axis=1)
+        coef = np.linalg.lstsq(A, w[m], rcond=None)[0]
+        amp.append(np.hypot(coef[2], coef[3]))
+        ta.append(t0 + 0.5 * period)
+    amp, ta = np.array(amp), np.array(ta)
+    if len(amp) < 2:
+        return float("nan"), amp, ta, period
+    rate = np.polyfit(ta, np.log(amp), 1)[0]
+    return float(rate), amp, ta, float(period)
+
+
+def crossing_frequency(t: np.ndarray, w: np.ndarray) -> float:
+    """Mean frequency from linearly interpolated up-crossings of w - (max + min)/2."""
+    s = w - 0.5 * (w.max() + w.min())
+    k = np.where((s[:-1] < 0.0) & (s[1:] >= 0.0))[0]
+    if len(k) < 2:
+        return float("nan")
+    tc = t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
+    return float((len(tc) - 1) / (tc[-1] - tc[0]))

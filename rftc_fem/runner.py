@@ -73,18 +73,51 @@ class _OutputState:
         self.counter["n"] = int(state["records"])
 
 
-def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end: float,
-              dt: float, dofs: int, write_every: int = 1, progress: bool = True,
-              t0: float = 0.0, extra_summary: Callable[[], dict] | None = None,
-              dt_min: float | None = None, tol: float | None = None,
-              args: argparse.Namespace | None = None) -> dict:
-    """Run ``sim`` from t0 to t_end writing the contract outputs into ``out``; ``dt_min``:
-    smallest retried step (``Simulation.run``'s default when None); ``tol``: local error
-    tolerance of the adaptive step ([55]; dt is then the largest step), None: fixed dt.
+@dataclass(frozen=True)
+class Stepping:
+    """The time stepping of a run: from t0 to t_end with step dt; ``dt_min``: smallest
+    retried step (``Simulation.run``'s default when None); ``tol``: local error tolerance of
+    the adaptive step ([55]; dt is then the largest step), None: fixed dt."""
 
-    ``args``: the script's parsed command line. Its ``--checkpoint-every`` writes
-    checkpoints into ``out/checkpoint``, ``--restart DIR`` continues from one; its other
-    values identify the run in the checkpoint (a restart must repeat them)."""
+    t_end: float
+    dt: float
+    t0: float = 0.0
+    dt_min: float | None = None
+    tol: float | None = None
+
+
+@dataclass(frozen=True)
+class Run:
+    """A run as data: ``summary`` (what summary.json holds: status, steps, Newton counts,
+    timings) and ``history`` (``probes.csv`` as {"t" or probe name: array})."""
+
+    summary: dict
+    history: dict[str, np.ndarray]
+
+    @property
+    def status(self) -> str:
+        return self.summary["status"]
+
+
+def _history(csv: io.ProbeCSV) -> dict[str, np.ndarray]:
+    rows = np.array(csv.rows, dtype=float).reshape(-1, len(csv.names))
+    return {name: rows[:, k] for k, name in enumerate(csv.names)}
+
+
+def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepping: Stepping,
+              dofs: int, *, write_every: int = 1, progress: bool = True,
+              args: argparse.Namespace | None = None,
+              extra: Callable[[dict[str, np.ndarray]], dict] | None = None) -> Run:
+    """Run ``sim`` as ``stepping`` says, writing the contract outputs into ``out``; returns
+    the run (summary and probe history, the same on every rank).
+
+    ``extra(history)``: the scene's own summary entries computed from the probe history
+    (rank 0, also when the run stops early), written with the rest in the one final
+    ``summary.json``. ``args``: the script's parsed command line. Its ``--checkpoint-every``
+    writes checkpoints into ``out/checkpoint``, ``--restart DIR`` continues from one; its
+    other values identify the run in the checkpoint (a restart must repeat them)."""
+    t_end, dt, t0 = stepping.t_end, stepping.dt, stepping.t0
+    dt_min, tol = stepping.dt_min, stepping.tol
     comm = MPI.COMM_WORLD
     out = Path(out)
     start = time.perf_counter()
@@ -197,12 +230,13 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, t_end
                                   "fields": fields_file}
         if ckwriter is not None:
             summary["checkpoints_written"] = ckwriter.written
-        if extra_summary is not None:
-            summary.update(extra_summary())
+        history = _history(csv) if comm.rank == 0 else {}
+        if extra is not None and comm.rank == 0 and csv.rows:
+            summary.update(extra(history))
         io.write_summary(out / "summary.json", summary)
         stopped = None if stats.status == "completed" else stats.t
         if comm.rank == 0 and csv.rows:
             for p in output.plots:
                 io.plot_probes(out / "probes.csv", out / p.filename, p.columns, p.title,
                                p.ylabels, stopped_at=stopped)
-    return summary
+    return Run(comm.bcast(summary, root=0), comm.bcast(history, root=0))

@@ -24,8 +24,7 @@ from dolfinx import fem
 from forms import heat as heat_forms
 from forms.heat import ThermalMaterial
 
-from . import cli, compat
-from .tables import SEC6_PLATE
+from . import compat
 from .elements import cell_frame, hermite_interpolate
 from .integrators import ThetaMethod
 from .plate import Plate, material_constants
@@ -313,66 +312,3 @@ def thermal_simulation(plate: Plate, thermal: ThermalPlate, bcs, rho_inf: float 
     system = MonolithicSystem(unknowns, residuals, bcs)
     integrators = [alpha] + ([thermal.integrator] if thermal.enabled else [])
     return Simulation(system, integrators, prefix=prefix), alpha, dofs
-
-
-# -- command line shared by the thermal scripts --------------------------------------------
-def add_plate_arguments(p, nx: int, ny: int) -> None:
-    """Material, geometry, heat-model and mesh flags (paper Sec. 6 defaults)."""
-    d = SEC6_PLATE
-    g = p.add_argument_group("plate and material (paper Sec. 6.1)")
-    g.add_argument("--length", type=cli.positive, default=d["length"], help="l (m)")
-    g.add_argument("--width", type=cli.positive, default=d["width"], help="b (m)")
-    g.add_argument("--thickness", type=cli.positive, default=d["thickness"], help="h (m)")
-    g.add_argument("--rho", type=cli.positive, default=d["rho"], help="density (kg/m^3)")
-    g.add_argument("--E", type=cli.positive, default=d["E"], help="Young's modulus (Pa)")
-    g.add_argument("--nu", type=cli.poisson_ratio, default=d["nu"], help="Poisson ratio")
-    g.add_argument("--alpha", type=cli.finite, default=d["alpha"],
-                   help="thermal expansion alpha_x = alpha_y (1/K)")
-    g.add_argument("--damping", type=cli.nonnegative, default=0.0, help="mu of C = mu M (1/s)")
-    g.add_argument("--conductivity", type=cli.positive, default=d["conductivity"],
-                   help="kbar (W/m/K)")
-    g.add_argument("--specific-heat", type=cli.positive, default=d["specific_heat"],
-                   help="c (J/kg/K)")
-    g.add_argument("--absorptivity-top", type=cli.unit_interval, default=1.0, help="alpha_m^+")
-    g.add_argument("--absorptivity-bottom", type=cli.unit_interval, default=0.0,
-                   help="alpha_m^-")
-    g.add_argument("--emissivity-top", type=cli.unit_interval, default=0.0,
-                   help="zeta^+ (0: no emission)")
-    g.add_argument("--emissivity-bottom", type=cli.unit_interval, default=0.0, help="zeta^-")
-    g.add_argument("--reference-temperature", type=cli.nonnegative, default=0.0,
-                   help="T_r (K), stress-free absolute temperature")
-    g.add_argument("--ambient-temperature", type=cli.nonnegative, default=0.0, help="T_a (K)")
-    g.add_argument("--q-bottom", type=cli.finite, default=0.0,
-                   help="prescribed absorbed flux on the lower face (W/m^2)")
-    g = p.add_argument_group("discretisation")
-    g.add_argument("--nx", type=cli.count, default=nx, help="elements along the length")
-    g.add_argument("--ny", type=cli.count, default=ny, help="elements across the width")
-    g.add_argument("--model", choices=("linear", "nonlinear"), default="nonlinear",
-                   help="plate model (small-deformation or ANCF Kirchhoff)")
-    g.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
-                   help="generalized-alpha rho_inf")
-    g.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
-    g.add_argument("--variant", choices=heat_forms.VARIANTS, default="galerkin",
-                   help="through-thickness weighting of the T1 equation")
-    g.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE)
-    g.add_argument("--coupling", choices=COUPLINGS, default="monolithic")
-
-
-def build_plate(comm, args, name: str = "plate") -> Plate:
-    """The plate of the parsed arguments."""
-    from forms.plate import PlateMaterial
-    from .plate import rectangle
-    mat = PlateMaterial(E=args.E, nu=args.nu, rho=args.rho, thickness=args.thickness,
-                        alpha_x=args.alpha, alpha_y=args.alpha, damping=args.damping)
-    return Plate(rectangle(comm, args.length, args.width, args.nx, args.ny), mat, name=name,
-                 linear=args.model == "linear")
-
-
-def thermal_material(args) -> ThermalMaterial:
-    """The ThermalMaterial of the parsed arguments."""
-    return ThermalMaterial(args.conductivity, args.specific_heat,
-                           absorptivity_top=args.absorptivity_top,
-                           absorptivity_bottom=args.absorptivity_bottom,
-                           emissivity_top=args.emissivity_top,
-                           emissivity_bottom=args.emissivity_bottom,
-                           reference_temperature=args.reference_temperature)

@@ -70,13 +70,13 @@ from mpi4py import MPI  # noqa: E402
 
 from forms.plate import PlateMaterial  # noqa: E402
 from rftc_fem import cli  # noqa: E402
+from rftc_fem.analysis import BETA_L, crossing_frequency  # noqa: E402
 from rftc_fem.assembly import MonolithicSystem  # noqa: E402
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha  # noqa: E402
 from rftc_fem.newton import NewtonSolver  # noqa: E402
 from rftc_fem.plate import Plate, rectangle  # noqa: E402
 from rftc_fem.probes import PlateProbes  # noqa: E402
 from rftc_fem.simulation import Simulation, solve_static  # noqa: E402
-from verification import BETA1_L, _frequency  # noqa: E402
 
 GEOMETRY = dict(L=1.0, b=0.25, h=0.01, E=70e9, nu=0.0, rho=2700.0)
 ALPHA_STATIC = 1.5  # P L^2 / EI of (a) and of the release in (b2)
@@ -108,7 +108,7 @@ def f1_euler_bernoulli() -> float:
     """First bending frequency (Hz) of the clamped-free Euler-Bernoulli beam."""
     g = GEOMETRY
     EI, _ = _stiffness()
-    return BETA1_L**2 / (2.0 * np.pi * g["L"]**2) * np.sqrt(EI / (g["rho"] * g["b"] * g["h"]))
+    return BETA_L[0]**2 / (2.0 * np.pi * g["L"]**2) * np.sqrt(EI / (g["rho"] * g["b"] * g["h"]))
 
 
 # ## The elastica (independent of both codes)
@@ -394,7 +394,7 @@ def case_linear(grid, periods: float, rho_inf: float, steps: int) -> list[dict]:
     for (nx, ny), spp in grid:
         for r in (ours_dynamic(nx, ny, ALPHA_LINEAR, spp, periods, rho_inf, steps),
                   exudyn_dynamic(nx, ny, ALPHA_LINEAR, spp, periods, rho_inf, steps, True)):
-            f = _frequency(r.pop("t"), r.pop("w"))
+            f = crossing_frequency(r.pop("t"), r.pop("w"))
             r.update(case="vibration-linear", value=f, reference=f_ref,
                      error=abs(f / f_ref - 1.0))
             rows.append(r)

@@ -31,52 +31,19 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
 
 from rftc_fem import cli
+from rftc_fem.analysis import amplitude_growth
+from rftc_fem.options import add_plate_arguments, build_plate, thermal_material
 from rftc_fem.probes import PlateProbes
-from rftc_fem.runner import Plot, SceneOutput, run_scene
-from rftc_fem.thermal import (Sun, ThermalPlate, add_plate_arguments, build_plate,
-                              thermal_material, thermal_simulation)
+from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
+from rftc_fem.tables import SEC62_FLUX
+from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
 
 T_END, DT = 30.0, 0.02
-FLUX = {"constant": {"thermal_model": "rfct", "q_t": 1067.0, "incidence": 0.0},
-        "coupled": {"thermal_model": "rftc", "q_t": 2525.0, "incidence": 65.0}}
-
-
-def amplitude_growth(t: np.ndarray, w: np.ndarray, skip: float = 0.0):
-    """(growth rate 1/s, cycle amplitudes, their times, period) of the dominant oscillation.
-
-    The period comes from the up-crossings of w - mean(w) after ``skip`` s; in each whole
-    period a least-squares fit w = a + b cos(omega t) + c sin(omega t) gives the amplitude
-    sqrt(b^2 + c^2), so a drifting mean and higher modes (which the step-like heating also
-    excites) hardly count. Growth rate = slope of log(amplitude) against time.
-    """
-    keep = t >= skip
-    t, w = t[keep], w[keep]
-    s = w - w.mean()
-    k = np.where((s[:-1] < 0.0) & (s[1:] >= 0.0))[0]
-    if len(k) < 3:
-        return float("nan"), np.array([]), np.array([]), float("nan")
-    tc = t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
-    period = (tc[-1] - tc[0]) / (len(tc) - 1)
-    om = 2.0 * np.pi / period
-    amp, ta = [], []
-    for t0 in np.arange(t[0], t[-1] - period + 1e-12, period):
-        m = (t >= t0) & (t < t0 + period)
-        A = np.stack([np.ones(m.sum()), t[m] - t0, np.cos(om * t[m]), np.sin(om * t[m])],
-                     axis=1)
-        coef = np.linalg.lstsq(A, w[m], rcond=None)[0]
-        amp.append(np.hypot(coef[2], coef[3]))
-        ta.append(t0 + 0.5 * period)
-    amp, ta = np.array(amp), np.array(ta)
-    if len(amp) < 2:
-        return float("nan"), amp, ta, period
-    rate = np.polyfit(ta, np.log(amp), 1)[0]
-    return float(rate), amp, ta, float(period)
 
 
 def main(args: argparse.Namespace) -> dict:
@@ -113,15 +80,8 @@ def main(args: argparse.Namespace) -> dict:
                   "incidence_deg": args.incidence, "sun_azimuth_deg": args.sun_azimuth,
                   "sun_direction": sun.direction, "rho_inf": args.rho_inf,
                   "theta": args.theta})
-    summary = run_scene("cantilever_thermal", sim, output, args.out, args.t_end, args.dt,
-                        dofs, write_every=args.write_every, progress=not args.no_progress,
-                        tol=args.tol, args=args)
-
     # ## Checks: amplitude growth of P.w, mean deflection against -alpha T1 l^2 / 2
-    result = {}
-    if comm.rank == 0:
-        d = np.genfromtxt(Path(args.out) / "probes.csv", delimiter=",", names=True,
-                          deletechars="")
+    def checks(d: dict[str, np.ndarray]) -> dict:
         t, w = d["t"], d["P.w"]
         rate, amp, ta, period = amplitude_growth(t, w, skip=args.skip)
         f1 = 1.875104**2 / (2 * np.pi * L**2) * np.sqrt(
@@ -134,11 +94,14 @@ def main(args: argparse.Namespace) -> dict:
             T1 = d["P.T1"][-1]
             beam = -args.alpha * T1 * L**2 / 2.0
             result["mean_w_over_beam_thermal_bending"] = float(np.mean(w[t > args.skip]) / beam)
-    result = comm.bcast(result, root=0)
-    summary["checks"] = result
+        return {"checks": result}
+
+    summary = run_scene("cantilever_thermal", sim, output, args.out,
+                        Stepping(args.t_end, args.dt, tol=args.tol), dofs,
+                        write_every=args.write_every, progress=not args.no_progress, args=args,
+                        extra=checks).summary
     if comm.rank == 0:
-        from rftc_fem import io
-        io.write_summary(Path(args.out) / "summary.json", summary)
+        result = summary["checks"]
         print(f"cantilever_thermal ({args.flux}, {args.model}): {summary['status']}, "
               f"{summary['steps']} steps, {summary['wall_time_s']:.1f} s")
         print(f"  amplitude growth {result['growth_rate_per_s']:.4g} 1/s "
@@ -152,7 +115,7 @@ def parser() -> argparse.ArgumentParser:
                    "cantilever_thermal", t_end=T_END, dt=DT)
     add_plate_arguments(p, nx=8, ny=4)
     g = p.add_argument_group("heat load (paper Sec. 6.2)")
-    g.add_argument("--flux", choices=sorted(FLUX), default="coupled",
+    g.add_argument("--flux", choices=sorted(SEC62_FLUX), default="coupled",
                    help="constant: RFCT, q_T = 1067, alpha_0 = 0; coupled: RFTC, q_T = 2525, "
                         "alpha_0 = 65 deg")
     g.add_argument("--q-t", type=cli.nonnegative, help="q_T (W/m^2); default from --flux")
@@ -175,7 +138,7 @@ def parse(argv=None, run_directory: bool = True) -> argparse.Namespace:
     p = parser()
     p.set_defaults(_run_directory=run_directory)
     args = cli.parse(p, argv, quick=dict(nx=4, ny=2, t_end=8.0))  # coarse mesh, 6 periods
-    for key, value in FLUX[args.flux].items():
+    for key, value in SEC62_FLUX[args.flux].items():
         if getattr(args, key) is None:
             setattr(args, key, value)
     return args

@@ -27,16 +27,15 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
 
 from rftc_fem import cli
+from rftc_fem.options import add_plate_arguments, build_plate, thermal_material
 from rftc_fem.probes import PlateProbes
-from rftc_fem.runner import Plot, SceneOutput, run_scene
-from rftc_fem.thermal import (Sun, ThermalPlate, add_plate_arguments, build_plate,
-                              thermal_material, thermal_simulation)
+from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
+from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
 
 T_END, DT = 10.0, 0.01
 
@@ -75,28 +74,27 @@ def main(args: argparse.Namespace) -> dict:
                   "coupling": args.coupling, "nx": args.nx, "ny": args.ny, "q_t": args.q_t,
                   "incidence_deg": args.incidence, "rho_inf": args.rho_inf,
                   "theta": args.theta})
-    summary = run_scene("clamped_plate_thermal", sim, output, args.out, args.t_end, args.dt,
-                        dofs, write_every=args.write_every, progress=not args.no_progress,
-                        args=args)
-
     # ## Checks against the closed forms of the header (valid without emission)
-    m, th = plate.material, thermal.material
-    q_top = args.absorptivity_top * args.q_t * max(np.cos(np.deg2rad(args.incidence)), 0.0)
-    t = summary["t_end_reached"]
-    tau = m.rho * th.specific_heat * m.thickness**2 / (12.0 * th.conductivity)
-    T0_ref = (q_top + args.q_bottom) * t / (m.rho * th.specific_heat * m.thickness)
-    T1_ref = (q_top - args.q_bottom) / (2.0 * th.conductivity)
-    if args.variant == "galerkin":
-        T1_ref *= 1.0 - np.exp(-t / tau)
-    final = dict(zip(probes.names, comm.bcast(probes.values(), root=0)))
-    checks = {"T0_over_closed_form": final.get("P.T0", np.nan) / T0_ref,
-              "T1_over_closed_form": final.get("P.T1", np.nan) / T1_ref,
-              "w_final": final["P.w"],
-              "T_cr_strip_nu0": np.pi**2 * m.thickness**2 / (3.0 * args.alpha * L**2)}
-    summary["checks"] = checks
+    def closed_forms(d: dict[str, np.ndarray]) -> dict:
+        m, th = plate.material, thermal.material
+        q_top = args.absorptivity_top * args.q_t * max(np.cos(np.deg2rad(args.incidence)), 0.0)
+        t = sim.stats.t
+        tau = m.rho * th.specific_heat * m.thickness**2 / (12.0 * th.conductivity)
+        T0_ref = (q_top + args.q_bottom) * t / (m.rho * th.specific_heat * m.thickness)
+        T1_ref = (q_top - args.q_bottom) / (2.0 * th.conductivity)
+        if args.variant == "galerkin":
+            T1_ref *= 1.0 - np.exp(-t / tau)
+        final = {name: values[-1] for name, values in d.items()}
+        return {"checks": {"T0_over_closed_form": final.get("P.T0", np.nan) / T0_ref,
+                           "T1_over_closed_form": final.get("P.T1", np.nan) / T1_ref,
+                           "w_final": final["P.w"],
+                           "T_cr_strip_nu0": np.pi**2 * m.thickness**2 / (3.0 * args.alpha * L**2)}}
+
+    summary = run_scene("clamped_plate_thermal", sim, output, args.out,
+                        Stepping(args.t_end, args.dt), dofs, write_every=args.write_every,
+                        progress=not args.no_progress, args=args, extra=closed_forms).summary
     if comm.rank == 0:
-        from rftc_fem import io
-        io.write_summary(Path(args.out) / "summary.json", summary)
+        checks = summary["checks"]
         print(f"clamped_plate_thermal ({args.model}): {summary['status']}, "
               f"{summary['steps']} steps, {summary['wall_time_s']:.1f} s")
         print(f"  T0(P)/[q t/(rho c h)] = {checks['T0_over_closed_form']:.8f}, "

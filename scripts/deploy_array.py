@@ -40,14 +40,12 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
-from rftc_fem import cli
+from rftc_fem import cli, options
 from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment
 from rftc_fem.pictures import PlateSampler, render
-from rftc_fem.runner import Plot, SceneOutput, run_scene
+from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
 from forms.contact import ContactLaw
 from rftc_fem.thermal import Sun
-
-import satellite_array as sa  # noqa: E402  (scripts/ is on sys.path when run as a script)
 
 
 def plots(thermal: bool, drive: str, contact: bool) -> list[Plot]:
@@ -75,7 +73,7 @@ def plots(thermal: bool, drive: str, contact: bool) -> list[Plot]:
 
 def main(args: argparse.Namespace) -> dict:
     comm = MPI.COMM_WORLD
-    plate_mat, heat_mat = sa.materials(args)
+    plate_mat, heat_mat = options.plate_material(args), options.thermal_material(args)
     thermal = args.thermal == "on"
     model = args.model if thermal else "rfc"
     sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
@@ -108,18 +106,13 @@ def main(args: argparse.Namespace) -> dict:
                title=f"deployment ({args.drive}, contact {args.contact}, thermal "
                      f"{args.thermal})  t = {t:.1f} s", scalar_name="von Mises top (Pa)")
 
-    def constraint_summary() -> dict:
-        if comm.rank != 0:
-            return {}
-        d = np.genfromtxt(Path(args.out) / "probes.csv", delimiter=",", names=True,
-                          deletechars="")
-        d = np.atleast_1d(d)
+    def constraint_summary(d: dict[str, np.ndarray]) -> dict:
         out = {"max_hinge_residual": float(np.nanmax(np.abs(d["hinge.residual"]))),
                "max_wire_residual": float(np.nanmax(np.abs(d["wire.residual"]))),
                "max_drive_error": float(np.nanmax(np.abs(d["drive.error"]))),
                "min_x_B": float(np.nanmin(d["B.x"])), "min_x_P": float(np.nanmin(d["P.x"]))}
         for g in ("sts", "strs"):
-            if f"{g}.penetration" in d.dtype.names:
+            if f"{g}.penetration" in d:
                 out[f"{g}_max_penetration"] = float(np.nanmax(d[f"{g}.penetration"]))
                 out[f"{g}_max_force"] = float(np.nanmax(d[f"{g}.force"]))
         return out
@@ -131,18 +124,18 @@ def main(args: argparse.Namespace) -> dict:
                                      scene.contact is not None),
                          switches=scene.switches, picture_times=args.pictures or (),
                          picture=picture)
-    summary = run_scene("deploy_array", scene.simulation, output, Path(args.out), args.t_end,
-                        args.dt, scene.dofs, write_every=args.write_every,
-                        progress=not args.no_progress, extra_summary=constraint_summary,
-                        tol=args.tol, args=args)
-    return comm.bcast(summary, root=0)
+    run = run_scene("deploy_array", scene.simulation, output, Path(args.out),
+                    Stepping(args.t_end, args.dt, tol=args.tol), scene.dofs,
+                    write_every=args.write_every, progress=not args.no_progress,
+                    extra=constraint_summary, args=args)
+    return run.summary
 
 
 def from_command_line() -> dict:
     """Parse the command line (rftc_fem.cli) and run the deployment."""
     p = cli.parser("Deployment of a folded solar array (Sec. 7.2)", "deploy_array",
                    t_end=200.0, dt=0.05)
-    sa.add_arguments(p)
+    options.add_satellite_arguments(p)
     p.set_defaults(length=5.0, width=1.0, nx=4, ny=2, solar_angle=0.0, write_every=20,
                    pictures=[30.0, 60.0, 90.0, 120.0, 200.0], shadow="on")  # Fig. 21
     p.add_argument("--theta0", type=cli.Number(low=0.0, high=180.0, low_open=True,

@@ -30,7 +30,7 @@ from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.probes import PlateProbes
-from rftc_fem.runner import Plot, SceneOutput, run_scene
+from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
 from rftc_fem.simulation import Simulation
 
 
@@ -72,8 +72,8 @@ def main(out: Path = Path("results/heavy_cantilever"), t_end: float = 4.0, dt: f
                     ["P.w (m)", "P.x (m)", "E - E0 (J)"])],
         switches={"model": "nonlinear ANCF plate", "rho_inf": rho_inf, "nx": nx, "ny": ny,
                   "gravity": g})
-    summary = run_scene("heavy_cantilever", sim, output, out, t_end, dt, system.size, write_every=5,
-                        progress=progress, args=args)
+    summary = run_scene("heavy_cantilever", sim, output, out, Stepping(t_end, dt), system.size,
+                        write_every=5, progress=progress, args=args).summary
 
     # ## Check: static deflection scale and energy balance
     q = m.rho * m.thickness * g

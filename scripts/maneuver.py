@@ -1,6 +1,6 @@
 # # A maneuvering satellite with a solar array in sunlight (paper Sec. 7.1.3; Figs. 16-19)
 #
-# The satellite of Sec. 7.1 (scripts/satellite_array.py, Table 1) is held at x_c = y_c =
+# The satellite of Sec. 7.1 (rftc_fem/satellite_scene.py, Table 1) is held at x_c = y_c =
 # z_c = 0 with omega_x = omega_z = 0 and driven about y_c by omega_y(t) of Eq. (54):
 # a smooth ramp to omega_s = pi/50 rad/s over t_s = t_b/8, constant, a ramp down to rest at
 # t_b = 200 s. The hub's coordinates are prescribed (Cardan angles (0, beta(t), 0) with
@@ -26,20 +26,17 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
-from rftc_fem import cli, io
+from rftc_fem import cli, options, satellite_scene
 from rftc_fem.runner import Plot
 from rftc_fem.spacecraft import maneuver_angle, maneuver_rate
 
-import satellite_array as sa  # noqa: E402  (scripts/ is on sys.path when run as a script)
 
-
-def phase_diagram(out: Path, model: str) -> None:
+def phase_diagram(history: dict[str, np.ndarray], out: Path, model: str) -> None:
     """Fig. 19: dw/dt against w at P."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
-    t, w = d["t"], d["P.w"]
+    t, w = history["t"], history["P.w"]
     wd = np.gradient(w, t)
     fig, ax = plt.subplots(figsize=(5, 4))
     ax.plot(w, wd, lw=0.6)
@@ -55,7 +52,7 @@ def from_command_line() -> dict:
     """Parse the command line (rftc_fem.cli) and run the maneuver."""
     p = cli.parser("Maneuvering satellite with a solar array (Sec. 7.1.3)", "maneuver",
                    t_end=300.0, dt=0.05)
-    sa.add_arguments(p)
+    options.add_satellite_arguments(p)
     p.add_argument("--t-b", type=cli.positive, default=200.0, help="end of the maneuver (s)")
     p.add_argument("--omega-s", type=cli.finite, default=np.pi / 50.0, help="omega_s (rad/s)")
     p.add_argument("--t-s", type=cli.positive, default=None,
@@ -74,21 +71,21 @@ def from_command_line() -> dict:
     def motion(t: float):
         return np.zeros(3), np.array([0.0, maneuver_angle(t, t_b, t_s, omega_s=w_s), 0.0])
 
+    def omega_error(d: dict[str, np.ndarray]) -> dict:
+        ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"]])
+        return {"omega_y_max_error": float(np.abs(d["hub.wy"] - ref)[1:].max())}
+
     out = Path(args.out)
     th = ["P.T1"] if args.model != "rfc" else []
-    summary = sa.run(args, out, scene="maneuver", prescribed_motion=motion, plots=[
+    run = satellite_scene.run(args, out, "maneuver", prescribed_motion=motion, plots=[
         Plot("omega_y.png", ["hub.wy"], "Prescribed omega_y (Fig. 16)", ["omega_y (rad/s)"]),
         Plot("deflection_temperature.png", ["P.w", *th],
              f"Maneuver, {args.model.upper()} (Fig. 18)", ["w at P (m)", *["T1 (K/m)"] * len(th)])],
         picture_times=[t_b * k / 8 for k in range(1, 9)] if args.pictures is None
-        else args.pictures)  # Fig. 17
-    comm = MPI.COMM_WORLD
-    if comm.rank == 0:
-        phase_diagram(out, args.model)
-        d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
-        ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"]])
-        summary["omega_y_max_error"] = float(np.abs(d["hub.wy"] - ref)[1:].max())
-        io.write_summary(out / "summary.json", summary)
+        else args.pictures, extra=omega_error)  # Fig. 17
+    summary = run.summary
+    if MPI.COMM_WORLD.rank == 0:
+        phase_diagram(run.history, out, args.model)
         print(f"maneuver ({args.model}): {summary['status']}, {summary['steps']} steps, "
               f"{summary['wall_time_s']:.1f} s, |omega_y - Eq. 54| <= "
               f"{summary['omega_y_max_error']:.2e} rad/s")

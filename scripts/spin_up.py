@@ -36,7 +36,7 @@ from rftc_fem.joints import Clamp, RigidBodyTerm
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.probes import PlateProbes
 from rftc_fem.rigid import RigidBody
-from rftc_fem.runner import Plot, SceneOutput, run_scene
+from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
 from rftc_fem.simulation import Simulation
 from rftc_fem.spacecraft import deflection_in_body_frame, maneuver_angle, maneuver_rate
 
@@ -100,8 +100,8 @@ def run(out: Path, nx: int = 10, width: float = 0.5, dt: float = 0.01, t_end: fl
         plates=[plate], switches={"nx": nx, "width": width, "rho_inf": rho_inf},
         plots=[Plot("tip.png", ["tip.w", "tip.u", "hub.wy"], "Spin-up (Simo & Vu-Quoc 1986)",
                     ["tip w, hub frame (m)", "tip u, hub frame (m)", "omega (rad/s)"])])
-    return run_scene("spin_up", sim, output, out, t_end, dt, system.size,
-                     write_every=write_every, progress=progress, args=args)
+    return run_scene("spin_up", sim, output, out, Stepping(t_end, dt), system.size,
+                     write_every=write_every, progress=progress, args=args).summary
 
 
 def from_command_line() -> dict:

@@ -29,6 +29,7 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -136,7 +137,7 @@ def plate_on_plane(out: Path, quick: bool, eps: float, v0: float = 0.05,
     from rftc_fem.joints import RigidBodyTerm
     from rftc_fem.plate import Plate, rectangle
     from rftc_fem.rigid import RigidBody
-    from rftc_fem.runner import SceneOutput, run_scene
+    from rftc_fem.runner import SceneOutput, Stepping, run_scene
     from rftc_fem.simulation import Simulation
 
     p = PLATE
@@ -173,7 +174,8 @@ def plate_on_plane(out: Path, quick: bool, eps: float, v0: float = 0.05,
     output = SceneOutput(["mean_w", "mean_vz", "penetration", "normal_force", "active"], sample,
                          switches={"eps_n": eps, "v0": v0, "depth0": depth0, "rho_inf": rho_inf,
                                    "damping": p["mu"]})
-    run_scene(f"stability/{out.name}", sim, output, out, t_end, dt, system.size, progress=False)
+    run_scene(f"stability/{out.name}", sim, output, out, Stepping(t_end, dt), system.size,
+              progress=False)
 
 
 def _settled(o: Outputs, eps: float) -> tuple[float, float]:
@@ -225,12 +227,16 @@ def strip_period() -> float:
     return 1.0 / f
 
 
+def run_script(script: str, *args: str) -> None:
+    """``python scripts/<script>.py *args`` (its output goes to this case's log)."""
+    subprocess.run([sys.executable, str(ROOT / "scripts" / f"{script}.py"), *args], check=True)
+
+
 def cantilever(out: Path, quick: bool, dt_factor: float, rho_inf: float) -> None:
     """scripts/verification.py cantilever-vibration at dt = dt_factor * T/50."""
-    import verification
-    periods = 5.0 if quick else 10.0
-    verification.main("cantilever-vibration", out=out, nx=8 if quick else 16,
-                      dt=dt_factor * strip_period() / 50.0, periods=periods, rho_inf=rho_inf)
+    run_script("verification", "cantilever-vibration", "--out", str(out), "--no-progress",
+               "--nx", "8" if quick else "16", "--dt", repr(dt_factor * strip_period() / 50.0),
+               "--periods", "5" if quick else "10", "--rho-inf", repr(rho_inf))
 
 
 def sdof_energy_ratio(rho_inf: float, omega_dt: float, steps: int) -> float:
@@ -333,8 +339,7 @@ def _long_args(quick: bool) -> list[str]:
 
 def long_thermal(out: Path, quick: bool) -> None:
     """scripts/cantilever_thermal.py --flux coupled on the 4 x 2 mesh, dt = 0.1 s."""
-    import cantilever_thermal as ct
-    ct.main(ct.parse([*_long_args(quick), "--out", str(out)], run_directory=False))
+    run_script("cantilever_thermal", *_long_args(quick), "--out", str(out))
 
 
 def thermal_growth_bound(quick: bool) -> float:
@@ -345,19 +350,18 @@ def thermal_growth_bound(quick: bool) -> float:
     |T1| <= T_sat = q_T / (2 kbar) (kbar h T1 = (h/2)(q+ - q-), Eq. 46, relaxes to the flux
     and |q+ - q-| <= q_T). With A^2 = eta^2 + eta'^2 / omega^2, dA/dt = eta' g / A <= omega G,
     G = c alpha T_sat l^2 / 2: once T1 is saturated the linear model's amplitude can grow
-    linearly at most, whatever the phase lag."""
-    import cantilever_thermal as ct
-    a = ct.parse(_long_args(quick), run_directory=False)
+    linearly at most, whatever the phase lag (the plate of Sec. 6, the coupled flux)."""
+    from rftc_fem.tables import SEC6_PLATE as a, SEC62_FLUX
     b = BETA_L[0]
     sigma = (np.cosh(b) + np.cos(b)) / (np.sinh(b) + np.sin(b))
     x = np.linspace(0.0, 1.0, 4001)
     phi = np.cosh(b * x) - np.cos(b * x) - sigma * (np.sinh(b * x) - np.sin(b * x))
     dphi_l = b * (np.sinh(b) + np.sin(b) - sigma * (np.cosh(b) - np.cos(b)))  # l phi'(l)
     c = 2.0 * (dphi_l / phi[-1]) / (b**4 * np.trapz((phi / phi[-1]) ** 2, x))
-    D = a.E * a.thickness**3 / (12.0 * (1.0 - a.nu**2))
-    omega = b**2 / a.length**2 * np.sqrt(D / (a.rho * a.thickness))
-    t_sat = a.q_t / (2.0 * a.conductivity)
-    return float(omega * c * a.alpha * t_sat * a.length**2 / 2.0)
+    D = a["E"] * a["thickness"]**3 / (12.0 * (1.0 - a["nu"]**2))
+    omega = b**2 / a["length"]**2 * np.sqrt(D / (a["rho"] * a["thickness"]))
+    t_sat = SEC62_FLUX["coupled"]["q_t"] / (2.0 * a["conductivity"])
+    return float(omega * c * a["alpha"] * t_sat * a["length"]**2 / 2.0)
 
 
 def check_long(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:
@@ -366,7 +370,7 @@ def check_long(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:
     that limits the flutter, so the amplitude is not bounded; what is bounded is its growth
     rate once T1 saturates (``thermal_growth_bound``). Full mode: the growth no longer
     accelerates in the last 200 s (at most linear, no exponential runaway)."""
-    from cantilever_thermal import amplitude_growth
+    from rftc_fem.analysis import amplitude_growth
     o = Outputs(out)
     if (why := o.basic()):
         return False, why, o.counters()
@@ -400,14 +404,14 @@ def deploy(out: Path, quick: bool, theta0: float) -> None:
     """rftc_fem.deployment scene (2 x 2 cells per panel, no heat) with contact on."""
     from mpi4py import MPI
 
-    import satellite_array as sa
-    from rftc_fem import cli
+    from rftc_fem import options
     from rftc_fem.deployment import ArrayGeometry, deployment
-    from rftc_fem.runner import SceneOutput, run_scene
+    from rftc_fem.runner import SceneOutput, Stepping, run_scene
 
-    p = cli.parser("", "deploy")
-    sa.add_arguments(p)
-    plate_mat, heat_mat = sa.materials(p.parse_args([]))
+    p = argparse.ArgumentParser()
+    options.add_satellite_arguments(p)
+    table1 = p.parse_args([])
+    plate_mat, heat_mat = options.plate_material(table1), options.thermal_material(table1)
     geo = ArrayGeometry(length=5.0, width=1.0, n_panels=4, theta0=np.deg2rad(theta0))
     scene = deployment(MPI.COMM_WORLD, plate_mat, heat_mat, model="rfc", geometry=geo,
                        nx=2, ny=2, contact=True, shadowing=False)
@@ -423,8 +427,8 @@ def deploy(out: Path, quick: bool, theta0: float) -> None:
     output = SceneOutput([*scene.probe_names, "contact.normal", "contact.active",
                           "contact.penetration"], sample, switches=scene.switches)
     t_end, dt = (1.0, 0.1) if quick else (5.0, 0.05)
-    run_scene(f"stability/{out.name}", scene.simulation, output, out, t_end, dt, scene.dofs,
-              progress=False)
+    run_scene(f"stability/{out.name}", scene.simulation, output, out, Stepping(t_end, dt),
+              scene.dofs, progress=False)
 
 
 def check_deploy(out: Path, quick: bool, theta0: float, **_) -> tuple[bool, str, dict]:
@@ -450,32 +454,36 @@ def eclipse(out: Path, quick: bool) -> None:
     sun (q_T = 1067 W/m^2) is switched off at t_s: S(t) = q_T for t < t_s, 0 after."""
     from mpi4py import MPI
 
-    import cantilever_thermal as ct
+    from rftc_fem.options import add_plate_arguments, build_plate, thermal_material
     from rftc_fem.probes import PlateProbes
-    from rftc_fem.runner import SceneOutput, run_scene
-    from rftc_fem.thermal import (Sun, ThermalPlate, build_plate, thermal_material,
-                                  thermal_simulation)
+    from rftc_fem.runner import SceneOutput, Stepping, run_scene
+    from rftc_fem.tables import SEC62_FLUX
+    from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
 
     e = ECLIPSE
-    t_end = e["t_s"] + (4.0 if quick else 16.0)
-    args = ct.parse(["--flux", "constant", "--nx", "4", "--ny", "2", "--dt", "0.02",
-                     "--emissivity-top", str(e["zeta"]), "--emissivity-bottom", str(e["zeta"]),
-                     "--reference-temperature", str(e["T_r"]),
-                     "--ambient-temperature", str(e["T_a"])])
+    t_end, dt = e["t_s"] + (4.0 if quick else 16.0), 0.02
+    q_t = SEC62_FLUX["constant"]["q_t"]
+    p = argparse.ArgumentParser()
+    add_plate_arguments(p, nx=4, ny=2)
+    args = p.parse_args(["--model", "linear", "--emissivity-top", str(e["zeta"]),
+                         "--emissivity-bottom", str(e["zeta"]),
+                         "--reference-temperature", str(e["T_r"]),
+                         "--ambient-temperature", str(e["T_a"])])
     plate = build_plate(MPI.COMM_WORLD, args)
-    thermal = ThermalPlate(plate, thermal_material(args), model="rfct", sun=Sun(args.q_t),
+    thermal = ThermalPlate(plate, thermal_material(args), model="rfct", sun=Sun(q_t),
                            ambient_temperature=args.ambient_temperature)
     clamp = plate.fix(plate.vertices_where(lambda x: np.isclose(x[0], 0.0)))
     sim, _, dofs = thermal_simulation(plate, thermal, [clamp], rho_inf=args.rho_inf)
 
     def sun_switch(t: float) -> None:
-        thermal.solar_flux.value = args.q_t if t < e["t_s"] - 1e-9 else 0.0
+        thermal.solar_flux.value = q_t if t < e["t_s"] - 1e-9 else 0.0
 
     sim.before_step = sun_switch
     probes = PlateProbes(plate.mesh, {"P": (args.length, args.width)},
                          {**thermal.quantities(), "w": plate.r[2] - plate.R[2]})
-    output = SceneOutput(probes.names, probes.values, switches={**e, "q_t": args.q_t})
-    run_scene(f"stability/{out.name}", sim, output, out, t_end, args.dt, dofs, progress=False)
+    output = SceneOutput(probes.names, probes.values, switches={**e, "q_t": q_t})
+    run_scene(f"stability/{out.name}", sim, output, out, Stepping(t_end, dt), dofs,
+              progress=False)
 
 
 def check_eclipse(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:
@@ -519,7 +527,7 @@ def diverging(out: Path, quick: bool) -> None:
     from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
     from rftc_fem.plate import Plate, rectangle
     from rftc_fem.probes import PlateProbes
-    from rftc_fem.runner import SceneOutput, run_scene
+    from rftc_fem.runner import SceneOutput, Stepping, run_scene
     from rftc_fem.simulation import Simulation
 
     plate = Plate(rectangle(MPI.COMM_WORLD, 1.0, 0.1, 8, 1),
@@ -533,8 +541,8 @@ def diverging(out: Path, quick: bool) -> None:
     probes = PlateProbes(plate.mesh, {"P": (1.0, 0.05)}, {"w": plate.r[2] - plate.R[2]})
     dt = 0.01
     run_scene(f"stability/{out.name}", Simulation(system, [alpha]),
-              SceneOutput(probes.names, probes.values, switches={"pressure": 1e8}), out, 0.1,
-              dt, system.size, progress=False, dt_min=dt / 4)
+              SceneOutput(probes.names, probes.values, switches={"pressure": 1e8}), out,
+              Stepping(0.1, dt, dt_min=dt / 4), system.size, progress=False)
 
 
 def check_diverging(out: Path, quick: bool, **_) -> tuple[bool, str, dict]:
@@ -575,21 +583,20 @@ def run_matrix(out: Path, quick: bool, only: str | None, timeout: float,
     """Run every selected case in a child process (``check_only``: reuse the outputs already
     in ``out``), check its outputs, write matrix.csv."""
     out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "scripts")]))
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     rows, results = [], {}
     for case in CASES:
         if only and only not in case.name:
             continue
-        d = out / case.name
-        d.mkdir(parents=True, exist_ok=True)
+        d, log_path = out / case.name, out / f"{case.name}.log"
         start = time.perf_counter()
         rc = 0
         if not check_only:
-            for stale in ("summary.json", "probes.csv"):
-                (d / stale).unlink(missing_ok=True)
+            shutil.rmtree(d, ignore_errors=True)  # a case's directory holds only its run
+            d.mkdir(parents=True)
             cmd = [sys.executable, str(Path(__file__).resolve()), "--case", case.name, "--out",
                    str(d)] + (["--quick"] if quick else [])
-            with open(d / "log.txt", "w") as log:
+            with open(log_path, "w") as log:
                 try:
                     rc = subprocess.run(cmd, cwd=ROOT, env=env, stdout=log, stderr=log,
                                         timeout=timeout).returncode
@@ -600,7 +607,7 @@ def run_matrix(out: Path, quick: bool, only: str | None, timeout: float,
         if rc == 0:
             passed, reason, nums = case.check(d, quick, **case.params)
         else:
-            tail = (d / "log.txt").read_text().strip().splitlines()[-1:] or [""]
+            tail = log_path.read_text().strip().splitlines()[-1:] or [""]
             passed, reason, nums = False, f"process exit {rc}: {tail[0][:200]}", {}
             if (d / "summary.json").exists():
                 nums = {"status": Outputs(d).status}

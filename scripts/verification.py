@@ -30,6 +30,7 @@ from petsc4py import PETSc
 
 from forms.plate import PlateMaterial
 from rftc_fem import cli, compat, io
+from rftc_fem.analysis import BETA_L, crossing_frequency
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.newton import NewtonSolver
@@ -42,7 +43,6 @@ from rftc_fem.simulation import Simulation, solve_static
 # independent), first cantilever eigenvalue beta1 L = 1.8751.
 CLAMPED_SQUARE = 0.00126532
 SIMPLY_SUPPORTED_SQUARE = 0.00406235
-BETA1_L = 1.8751040687
 
 
 def _material(p: dict) -> PlateMaterial:
@@ -146,7 +146,7 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
     ``tol``: local error tolerance (m) of the adaptive step (dt is then the largest step)."""
     comm = MPI.COMM_WORLD
     mat = PlateMaterial(E=E, nu=nu, rho=rho, thickness=h)
-    f_ref = BETA1_L**2 / (2.0 * np.pi * L**2) * np.sqrt(mat.bending_stiffness / (rho * h))
+    f_ref = BETA_L[0]**2 / (2.0 * np.pi * L**2) * np.sqrt(mat.bending_stiffness / (rho * h))
     dt = 1.0 / (50.0 * f_ref) if dt is None else dt
     t_end = periods / f_ref if t_end is None else t_end
     plate = Plate(rectangle(comm, L, b, nx, ny), mat, quadrature_degree=quadrature_degree)
@@ -190,7 +190,7 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
     result = {}
     if comm.rank == 0:
         t_arr, w_arr, e_arr = map(np.array, (hist_t, hist_w, hist_e))
-        result = {"f1_hz": _frequency(t_arr, w_arr),
+        result = {"f1_hz": crossing_frequency(t_arr, w_arr),
                   "energy_drift": float((e_arr[-1] - e_arr[0]) / e_arr[0]),
                   "energy_max_increase": float(np.max(np.diff(e_arr)) / e_arr[0])}
         if csv:
@@ -205,16 +205,6 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
             "newton_iterations": stats.newton_iterations, "status": stats.status,
             "dt": dt, "t_end": t_end, "rho_inf": rho_inf, "tol": tol,
             "dt_min_used": stats.dt_min, "error_rejections": stats.error_rejections}
-
-
-def _frequency(t: np.ndarray, w: np.ndarray) -> float:
-    """Mean frequency from linearly interpolated up-crossings of w - mean(w)."""
-    s = w - 0.5 * (w.max() + w.min())
-    k = np.where((s[:-1] < 0.0) & (s[1:] >= 0.0))[0]
-    if len(k) < 2:
-        return float("nan")
-    tc = t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
-    return float((len(tc) - 1) / (tc[-1] - tc[0]))
 
 
 def _progress(total: float):
@@ -332,7 +322,9 @@ def from_command_line() -> dict:
                              ("q", cli.finite, "pressure (Pa)"),
                              ("rho", cli.positive, "density (kg/m^3)"),
                              ("turns", cli.finite, "end moment in turns of the strip"),
-                             ("angle", cli.finite, "rigid rotation angle (rad)")]:
+                             ("angle", cli.finite, "rigid rotation angle (rad)"),
+                             ("periods", cli.positive, "run length in first periods "
+                                                       "(cantilever-vibration)")]:
         p.add_argument(f"--{name}", type=kind, help=what)
     p.add_argument("--nx", type=cli.count)
     p.add_argument("--ny", type=cli.count)
