@@ -1,24 +1,33 @@
-# # Two commits side by side: ms per step of the same scenes, and how far their probes differ
+# # Two commits side by side: ms per step of the same scenes, where the time goes, the
+# # Jacobian's entries, and how far their probes differ
 #
-# Builds a `git worktree` of each commit (under --work, reused on a rerun), runs every scene
-# once in each to compile its forms (not timed), then --repeat A/B pairs, alternating which
-# commit goes first, so that the machine's load falls on both alike. Per scene it prints the
-# median ms per step (summary.json: wall_time_s / steps) of each commit, their ratio A/B,
-# the CPU ms per step (the process's user + system time less that of a 2-step run of the
-# same scene, per step: a loaded machine's time slicing does not enter it) and its ratio,
-# the Newton
-# iterations and Jacobians per step, and the largest difference of the probe
-# histories of the last pair (absolute, and relative to the column's largest |value|).
+# Builds a `git worktree` of each commit (under --work, reused on a rerun; B = "." is this
+# checkout as it is, uncommitted changes included), runs every scene once in each to compile
+# its forms (not timed), then --repeat A/B pairs, alternating which commit goes first, so
+# that the machine's load falls on both alike. Per scene it prints the median ms per step
+# (summary.json: wall_time_s / steps) of each commit, their ratio A/B, the CPU ms per step
+# (the process's user + system time less that of a 2-step run of the same scene, per step:
+# a loaded machine's time slicing does not enter it) and its ratio, the Newton iterations
+# and Jacobians per step, and the largest difference of the probe histories of the last
+# pair (absolute, and relative to the column's largest |value|). A second table gives, per
+# commit, the fastest run's ms per step in contact (search, projection, law, Jacobian
+# blocks), LU factorization (PETSc PCSetUp; also per LU) and the assemblies, and for the
+# `contact` scene the Jacobian's stored and non-zero entries and matrix builds at the end.
 # Every run is a row of `bench_commits.csv` in --work.
 #
 # ```
 # python scripts/bench_commits.py c171333 HEAD --scene satellite --scene deploy_nocontact
 # python scripts/bench_commits.py c171333 HEAD --scene satellite --repeat 5 --work /tmp/ab
+# python scripts/bench_commits.py c171333 . --scene contact --repeat 2    # vs this checkout
+# python scripts/bench_commits.py c171333 . --scene contact --quick       # < 3 min
 # python scripts/bench_commits.py A B --scene "mine=scripts/spin_up.py --quick"
 # ```
 #
 # A scene is a name from SCENES or "name=script args..." (run from the worktree's root with
-# --out and --no-progress added). The worktrees' forms compile into the usual FFCx cache.
+# --out and --no-progress added). `contact` is the Sec. 7.2 deployment with contact and heat
+# (deploy_array.py's defaults: 4x2 cells per panel, Q2 temperatures, dt = 0.05 s, 2 s; with
+# --quick 2x2 cells, Q1, dt = 0.1 s, 1 s), run by this file's worker on the commit's library
+# with Table 1 of this checkout. The worktrees' forms compile into the usual FFCx cache.
 from __future__ import annotations
 
 import argparse
@@ -34,19 +43,88 @@ from pathlib import Path
 
 import numpy as np
 
-from rftc_fem import cli
+from rftc_fem import cli  # the only module a worker takes from the other commit's library
 
 SHORT_T_END = 0.1  # two steps at the scenes' dt
+WORKER = "worker"  # a scene command run by this file's worker()
 SCENES = {
     "satellite": "scripts/satellite_array.py --t-end 5 --nx 16 --pictures",
     "deploy_nocontact": "scripts/deploy_array.py --t-end 5 --thermal off --contact off "
                         "--pictures",
     "deploy": "scripts/deploy_array.py --t-end 2 --pictures",
+    "contact": f"{WORKER} --t-end 2 --dt 0.05 --nx 4 --temperature-space Q2",
 }
+QUICK = {"contact": f"{WORKER} --t-end 1 --dt 0.1 --nx 2 --temperature-space Q1"}
+PARTS = ("contact", "factorization", "assemble_jacobian", "assemble_residual")
+
+
+def worker(argv: list[str]) -> None:
+    """The ``contact`` scene on the rftc_fem of PYTHONPATH (another commit's: only the
+    library API both share); writes summary.json (with the Jacobian's entries) and
+    probes.csv into --out."""
+    p = argparse.ArgumentParser()
+    for flag in ("--t-end", "--dt"):
+        p.add_argument(flag, type=float)
+    p.add_argument("--nx", type=int)
+    p.add_argument("--temperature-space")
+    p.add_argument("--table1", type=json.loads)
+    p.add_argument("--out", type=Path)
+    p.add_argument("--no-progress", action="store_true")
+    a = p.parse_args(argv)
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from forms.heat import ThermalMaterial
+    from forms.plate import PlateMaterial
+    from rftc_fem import profiling
+    from rftc_fem.deployment import ArrayGeometry, deployment
+    from rftc_fem.thermal import Sun
+
+    d = a.table1
+    plate_mat = PlateMaterial(E=d["E"], nu=d["nu"], rho=d["rho"], thickness=d["thickness"],
+                              alpha_x=d["alpha"], alpha_y=d["alpha"], damping=d["damping"])
+    heat_mat = ThermalMaterial(d["conductivity"], d["specific_heat"],
+                               absorptivity_top=d["absorptivity"],
+                               absorptivity_bottom=d["absorptivity"],
+                               emissivity_top=d["emissivity"], emissivity_bottom=d["emissivity"],
+                               reference_temperature=d["T_ref"])
+    geo = ArrayGeometry(length=5.0, width=1.0, n_panels=4, theta0=np.deg2rad(2.0))
+    scene = deployment(MPI.COMM_WORLD, plate_mat, heat_mat, model="rftc",
+                       sun=Sun(d["S0"], 0.0), geometry=geo, nx=a.nx, ny=2,
+                       contact=True, temperature_space=a.temperature_space)
+    sim = scene.simulation
+    rows = []
+    after = sim.after_step
+
+    def record(t):
+        after(t)
+        rows.append([t, *scene.sample()])
+
+    sim.after_step = record
+    profiling.start()
+    before = profiling.breakdown()
+    stats = sim.run(0.0, a.t_end, a.dt)
+    parts = profiling.since(before)
+    A = sim.system.A
+    _, _, vals = A.getValuesCSR()
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "summary.json").write_text(json.dumps({
+        "status": stats.status, "steps": stats.steps, "wall_time_s": stats.wall_time_s,
+        "newton_iterations": stats.newton_iterations, "dofs": scene.dofs,
+        "timings_rank0": parts, "stored": int(A.getInfo(PETSc.Mat.InfoType.LOCAL)["nz_used"]),
+        "nonzero": int(np.count_nonzero(vals)),
+        "matrix_builds": getattr(sim.system, "matrix_builds", 1)}))
+    with open(a.out / "probes.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t", *scene.probe_names])
+        w.writerows([repr(float(v)) for v in r] for r in rows)
 
 
 def worktree(repo: Path, commit: str, work: Path) -> tuple[str, Path]:
-    """(full sha, path) of a detached worktree of ``commit`` under ``work``."""
+    """(full sha, path) of a detached worktree of ``commit`` under ``work``; "." is this
+    checkout as it is."""
+    if commit == ".":
+        return "checkout", repo
     sha = subprocess.run(["git", "-C", str(repo), "rev-parse", commit], check=True,
                          capture_output=True, text=True).stdout.strip()
     path = work / f"wt-{sha[:10]}"
@@ -62,6 +140,10 @@ def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
     env = dict(os.environ, PYTHONPATH=str(tree), OMPI_ALLOW_RUN_AS_ROOT="1",
                OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
     argv = [python, *shlex.split(command), "--no-progress", "--out", str(out)]
+    if argv[1] == WORKER:  # Table 1 of this checkout (the other commit may have no tables.py)
+        from rftc_fem.tables import TABLE1
+        argv[1:2] = [str(Path(__file__).resolve()), "--worker"]
+        argv += ["--table1", json.dumps(TABLE1)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -95,18 +177,29 @@ def probe_difference(a: Path, b: Path) -> tuple[float, float, str]:
     return worst
 
 
+def part_ms(s: dict) -> dict:
+    """ms per step in each of PARTS (summary.json's timings_rank0) and per LU."""
+    steps, t = max(s["steps"], 1), s["timings_rank0"]
+    row = {f"{k}_ms": 1e3 * t.get(k, {}).get("time_s", 0.0) / steps for k in PARTS}
+    lu = t.get("factorization", {})
+    row["lu_each_ms"] = 1e3 * lu.get("time_s", 0.0) / lu["count"] if lu.get("count") else 0.0
+    return row
+
+
 def main() -> None:
     p = cli.Parser(description="Two commits side by side: ms/step and probe differences of "
                                "the same scenes",
                    formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("a", help="commit A (e.g. the baseline)")
-    p.add_argument("b", help="commit B")
+    p.add_argument("b", help='commit B ("." : this checkout as it is)')
     p.add_argument("--scene", action="append", default=None,
                    help=f"scene name ({', '.join(SCENES)}) or name=command; repeatable")
     p.add_argument("--repeat", type=int, default=3, help="A/B pairs per scene")
     p.add_argument("--work", type=Path, default=Path("/tmp/bench_commits"),
                    help="worktrees, runs and the CSV")
     p.add_argument("--python", default=sys.executable, help="interpreter for the scenes")
+    p.add_argument("--quick", action="store_true",
+                   help=f"the quick variant of the scenes that have one ({', '.join(QUICK)})")
     args, rest = p.parse_known_args()
     if rest:
         p.error(f"unrecognized argument {rest[0]!r}")
@@ -117,7 +210,7 @@ def main() -> None:
         name, _, cmd = s.partition("=")
         if not cmd and name not in SCENES:
             p.error(f"unknown scene {name!r}: one of {', '.join(SCENES)} or name=command")
-        scenes[name] = cmd or SCENES[name]
+        scenes[name] = cmd or (QUICK.get(name, SCENES[name]) if args.quick else SCENES[name])
     repo = Path(__file__).resolve().parents[1]
     args.work.mkdir(parents=True, exist_ok=True)
     trees = {label: worktree(repo, c, args.work) for label, c in (("A", args.a), ("B", args.b))}
@@ -153,7 +246,9 @@ def main() -> None:
                                  "factorization", {}).get("count", 0) / s["steps"],
                              "floor_ms": 1e3 * cost["floor_s"] if "floor_s" in cost else None,
                              "floor_ratio": cost.get("floor_ratio"),
-                             "command": cmd})
+                             **part_ms(s), "stored": s.get("stored"),
+                             "nonzero": s.get("nonzero"),
+                             "matrix_builds": s.get("matrix_builds"), "command": cmd})
                 print(f"{scene} {label} run {r}: {ms:.1f} ms/step", flush=True)
         diff, rel, col = probe_difference(last["A"] / "probes.csv", last["B"] / "probes.csv")
         med = {k: statistics.median(v) for k, v in times.items()}
@@ -177,8 +272,25 @@ def main() -> None:
     for scene, a, b, ratio, ca, cb, cratio, ia, ib, jb, diff, rel, col in report:
         print(f"| {scene} | {a:.1f} | {b:.1f} | {ratio:.2f} | {ca:.1f} | {cb:.1f} | {cratio:.2f} "
               f"| {ia:.2f} | {ib:.2f} | {jb:.2f} | {diff:.2e} | {rel:.1e} | {col} |")
+    print("\nfastest run per commit, ms per step (one LU: ms per factorization); the "
+          "Jacobian's entries at the end (contact scene)\n")
+    head = ["scene", "commit", "step", "contact", "LU", "one LU", "Jacobian asm",
+            "residual asm", "stored", "non-zero", "matrix builds"]
+    print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
+    for scene in scenes:
+        for label in "AB":
+            best = min((x for x in rows if x["scene"] == scene and x["commit"] == label),
+                       key=lambda x: x["ms_per_step"])
+            print(f"| {scene} | {label} | {best['ms_per_step']:.1f} | "
+                  + " | ".join(f"{best[f'{k}_ms']:.2f}" for k in (*PARTS[:2], "lu_each",
+                                                                  *PARTS[2:]))
+                  + " | " + " | ".join("" if best[k] is None else f"{best[k]:.4g}"
+                                       for k in ("stored", "nonzero", "matrix_builds")) + " |")
     print(f"\nrows: {args.work / 'bench_commits.csv'}")
 
 
 if __name__ == "__main__":
-    cli.main(main)
+    if sys.argv[1:2] == ["--worker"]:  # on another commit's library: no cli.main there
+        worker(sys.argv[2:])
+    else:
+        cli.main(main)
