@@ -6,6 +6,7 @@
   the absorptivity and emissivity per face (``--absorptivity-top`` ...) or one value for
   both faces (``--absorptivity``, ``--emissivity``; Table 1).
 - :func:`add_plate_arguments`: the Sec. 6 plate scenes (material, heat model, mesh).
+- :func:`add_flux_arguments`, :func:`apply_flux`: the two heat loads of Sec. 6.2.
 - :func:`add_satellite_arguments`: the Sec. 7 satellite and array (Table 1, model switches).
 - :func:`plate_material`, :func:`thermal_material`, :func:`build_plate`: what the parsed
   flags describe.
@@ -24,7 +25,7 @@ from forms.plate import PlateMaterial
 
 from . import cli
 from .plate import Plate, rectangle
-from .tables import SEC6_PLATE, TABLE1
+from .tables import SEC6_PLATE, SEC62_FLUX, TABLE1
 from .thermal import COUPLINGS, DEFAULT_SPACE, SPACES
 
 FACES = ("each", "both")
@@ -88,6 +89,29 @@ def add_plate_arguments(p: argparse.ArgumentParser, nx: int, ny: int) -> None:
                    help="through-thickness weighting of the T1 equation")
     g.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE)
     g.add_argument("--coupling", choices=COUPLINGS, default="monolithic")
+
+
+def add_flux_arguments(p: argparse.ArgumentParser) -> None:
+    """The heat load of the Sec. 6.2 cantilever: --flux constant|coupled sets --q-t,
+    --incidence and --thermal-model (tables.SEC62_FLUX) unless given (:func:`apply_flux`)."""
+    g = p.add_argument_group("heat load (paper Sec. 6.2)")
+    g.add_argument("--flux", choices=sorted(SEC62_FLUX), default="coupled",
+                   help="constant: RFCT, q_T = 1067, alpha_0 = 0; coupled: RFTC, q_T = 2525, "
+                        "alpha_0 = 65 deg")
+    g.add_argument("--q-t", type=cli.nonnegative, help="q_T (W/m^2); default from --flux")
+    g.add_argument("--incidence", type=cli.finite, help="alpha_0 (degrees); default from --flux")
+    g.add_argument("--thermal-model", choices=("rfct", "rftc", "rfc"),
+                   help="default from --flux")
+    g.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
+                   help="direction of the rays' in-plane component (degrees from +x); "
+                        "0 feeds the vibration, 180 damps it")
+
+
+def apply_flux(args: argparse.Namespace) -> None:
+    """Set the values of --flux that were not given (after parsing)."""
+    for key, value in SEC62_FLUX[args.flux].items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
 
 
 def add_satellite_arguments(p: argparse.ArgumentParser) -> None:

@@ -31,11 +31,12 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-import cantilever_thermal as ct  # noqa: E402  (scripts/ is on sys.path when run as a script)
 from forms import heat as heat_forms
 from rftc_fem import cli, compat
+from rftc_fem.options import (add_flux_arguments, add_plate_arguments, apply_flux, build_plate,
+                              thermal_material)
 from rftc_fem.probes import PlateProbes
-from rftc_fem.thermal import Sun, ThermalPlate, build_plate, thermal_material, thermal_simulation
+from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
 
 
 def _scene(args):
@@ -198,19 +199,18 @@ def main(args) -> list[dict]:
 
 def from_command_line() -> list[dict]:
     """Parse the command line (rftc_fem.cli) and run the study."""
-    p = ct.parser()
-    p.description = "Work-precision of monolithic / staggered / adaptive / RK4 (Sec. 6.2)"
-    p.set_defaults(out=Path("results/bench_work_precision"), t_end=1.0, flux="coupled",
-                   _run_directory=False)
+    p = cli.parser("Work-precision of monolithic / staggered / adaptive / RK4 (Sec. 6.2)",
+                   "bench_work_precision", t_end=1.0, run_directory=False)
+    add_plate_arguments(p, nx=8, ny=4)   # the cantilever of scripts/cantilever_thermal.py
+    add_flux_arguments(p)
+    p.set_defaults(model="linear")
     p.add_argument("--dts", type=cli.positive, nargs="+", default=[0.08, 0.04, 0.02, 0.01])
     p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-4, 1e-5, 1e-6])
     # RK4 is unstable above ~1.5e-5 s here (the BFS plate's membrane modes)
     p.add_argument("--rk4-dts", type=cli.positive, nargs="+", default=[1e-5])
     p.add_argument("--ref-factor", type=cli.positive, default=4.0)
     args = cli.parse(p, quick=dict(t_end=0.2, dts=[0.02, 0.01], tols=[1e-5], rk4_dts=[1e-5]))
-    for key, value in ct.FLUX[args.flux].items():
-        if getattr(args, key) is None:
-            setattr(args, key, value)
+    apply_flux(args)
     return main(args)
 
 

@@ -37,10 +37,10 @@ from mpi4py import MPI
 
 from rftc_fem import cli
 from rftc_fem.analysis import amplitude_growth
-from rftc_fem.options import add_plate_arguments, build_plate, thermal_material
+from rftc_fem.options import (add_flux_arguments, add_plate_arguments, apply_flux, build_plate,
+                              thermal_material)
 from rftc_fem.probes import PlateProbes
 from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
-from rftc_fem.tables import SEC62_FLUX
 from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
 
 T_END, DT = 30.0, 0.02
@@ -114,33 +114,18 @@ def parser() -> argparse.ArgumentParser:
     p = cli.parser("Cantilevered plate under solar heating (paper Sec. 6.2)",
                    "cantilever_thermal", t_end=T_END, dt=DT)
     add_plate_arguments(p, nx=8, ny=4)
-    g = p.add_argument_group("heat load (paper Sec. 6.2)")
-    g.add_argument("--flux", choices=sorted(SEC62_FLUX), default="coupled",
-                   help="constant: RFCT, q_T = 1067, alpha_0 = 0; coupled: RFTC, q_T = 2525, "
-                        "alpha_0 = 65 deg")
-    g.add_argument("--q-t", type=cli.nonnegative, help="q_T (W/m^2); default from --flux")
-    g.add_argument("--incidence", type=cli.finite, help="alpha_0 (degrees); default from --flux")
-    g.add_argument("--thermal-model", choices=("rfct", "rftc", "rfc"),
-                   help="default from --flux")
+    add_flux_arguments(p)
     p.set_defaults(model="linear")  # Sec. 6.2: the linear model is accurate for the cantilever
-    g.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
-                   help="direction of the rays' in-plane component (degrees from +x); "
-                        "0 feeds the vibration, 180 damps it")
     p.add_argument("--skip", type=cli.nonnegative, default=1.5,
                    help="seconds left out of the growth-rate fit (start-up)")
     p.add_argument("--write-every", type=cli.count, default=10, help="XDMF output every N steps")
     return p
 
 
-def parse(argv=None, run_directory: bool = True) -> argparse.Namespace:
-    """Parsed arguments with the --flux defaults and --quick applied; ``run_directory``
-    False: the caller owns --out (it is not claimed, cli.claim_directory)."""
-    p = parser()
-    p.set_defaults(_run_directory=run_directory)
-    args = cli.parse(p, argv, quick=dict(nx=4, ny=2, t_end=8.0))  # coarse mesh, 6 periods
-    for key, value in SEC62_FLUX[args.flux].items():
-        if getattr(args, key) is None:
-            setattr(args, key, value)
+def parse(argv=None) -> argparse.Namespace:
+    """Parsed arguments with the --flux defaults and --quick applied."""
+    args = cli.parse(parser(), argv, quick=dict(nx=4, ny=2, t_end=8.0))  # coarse, 6 periods
+    apply_flux(args)
     return args
 
 

@@ -5,13 +5,13 @@ import meshio
 import numpy as np
 import pytest
 
-from conftest import load_script, run_script
+from conftest import run_script
+from rftc_fem.analysis import amplitude_growth
 
 
 def _growth(out, skip):
-    cantilever = load_script("cantilever_thermal")
     d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
-    rate, amp, _, period = cantilever.amplitude_growth(d["t"], d["P.w"], skip=skip)
+    rate, amp, _, period = amplitude_growth(d["t"], d["P.w"], skip=skip)
     return rate, amp, period
 
 
