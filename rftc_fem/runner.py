@@ -6,7 +6,9 @@ with ``--checkpoint-every`` checkpoints in ``checkpoint/`` (rftc_fem/checkpoint.
 the end -- also when the run stops early or raises -- the final ``summary.json`` (status
 "completed" or "stopped: <why>") and the probe plots (titled "stopped at t = ..." when the
 run did not reach t_end). After the first step, PETSc options of the command line that no
-solver used are an error (:func:`cli.check_petsc_options_used`).
+solver used are an error (:func:`cli.check_petsc_options_used`). It returns the run as data
+(:class:`Run`: the summary and the probe history as arrays), and a scene's own summary
+entries, computed from that history by its ``extra``, go into the one final summary.json.
 
 A run restarted from a checkpoint (``--restart DIR``) writes ``probes.csv`` anew: the rows
 saved in the checkpoint (up to its time), then the new ones; its fields go to a new file

@@ -60,9 +60,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 ROOT = Path(__file__).resolve().parents[1]
-for p in (ROOT, ROOT / "scripts"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
 
 import ufl  # noqa: E402
 from dolfinx import fem  # noqa: E402
