@@ -73,7 +73,7 @@ def from_command_line() -> dict:
 
     def omega_error(d: dict[str, np.ndarray]) -> dict:
         ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"]])
-        return {"omega_y_max_error": float(np.abs(d["hub.wy"] - ref)[1:].max())}
+        return {"omega_y_max_error": float(np.abs(d["hub.wy"] - ref)[1:].max(initial=0.0))}
 
     out = Path(args.out)
     th = ["P.T1"] if args.model != "rfc" else []
