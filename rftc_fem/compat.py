@@ -16,6 +16,8 @@ import basix
 import dolfinx
 import ufl
 from dolfinx import fem, geometry
+from dolfinx.fem import petsc as _petsc
+from mpi4py import MPI
 from petsc4py import PETSc
 
 DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
@@ -192,6 +194,13 @@ def expression(expr, points: np.ndarray) -> fem.Expression:
     return fem.Expression(expr, points, jit_options=_jit(None))
 
 
+def interpolation_points(V: fem.FunctionSpace) -> np.ndarray:
+    """Reference points at which V's element interpolates (a method in DOLFINx 0.5, a
+    property in 0.9)."""
+    pts = V.element.interpolation_points
+    return pts() if _LEGACY else pts
+
+
 def eval_expression(e: fem.Expression, mesh: dolfinx.mesh.Mesh, cells: np.ndarray) -> np.ndarray:
     """Values (num_cells, num_points * value_size) of an Expression on ``cells``."""
     if _LEGACY:
@@ -251,39 +260,34 @@ def form(f, options: dict | None = None, jit: dict | None = None):
 
 def create_matrix_block(J):
     """PETSc matrix with the sparsity of a block of compiled bilinear forms."""
-    from dolfinx.fem.petsc import create_matrix_block as _cmb
-    return _cmb(J)
+    return _petsc.create_matrix_block(J)
 
 
 def create_matrix(a, mat_type: str | None = None):
     """PETSc matrix with the sparsity of one compiled bilinear form (e.g. ``"baij"``)."""
-    from dolfinx.fem.petsc import create_matrix as _cm
-    return _cm(a) if mat_type is None else _cm(a, mat_type)
+    return _petsc.create_matrix(a) if mat_type is None else _petsc.create_matrix(a, mat_type)
 
 
 def assemble_matrix_into(A, a, bcs) -> None:
     """A <- one compiled bilinear form, BC rows/columns replaced by the identity."""
-    from dolfinx.fem.petsc import assemble_matrix as _am
     A.zeroEntries()
-    _am(A, a, bcs=bcs, diagonal=1.0)
+    _petsc.assemble_matrix(A, a, bcs=bcs, diagonal=1.0)
     A.assemble()
 
 
 def create_vector_block(L):
     """Ghosted PETSc vector of the block layout of compiled linear forms."""
-    from dolfinx.fem.petsc import create_vector_block as _cvb
-    return _cvb(L)
+    return _petsc.create_vector_block(L)
 
 
 def assemble_vector_block(b, L, J, bcs, x0, scale: float) -> None:
     """b <- L with lifting and BC rows set to scale*(g - x0) (block layout); b zeroed first."""
-    from dolfinx.fem.petsc import assemble_vector_block as _avb
     with b.localForm() as bl:
         bl.set(0.0)
     if _LEGACY:
-        _avb(b, L, J, bcs=bcs, x0=x0, scale=scale)
+        _petsc.assemble_vector_block(b, L, J, bcs=bcs, x0=x0, scale=scale)
     else:
-        _avb(b, L, J, bcs=bcs, x0=x0, alpha=scale)
+        _petsc.assemble_vector_block(b, L, J, bcs=bcs, x0=x0, alpha=scale)
 
 
 def assemble_matrix_block(A, J, bcs, final: bool = True) -> None:
@@ -291,38 +295,32 @@ def assemble_matrix_block(A, J, bcs, final: bool = True) -> None:
 
     With ``final=False`` the matrix is only flushed, ready for more ADD_VALUES.
     """
-    from dolfinx.fem.petsc import assemble_matrix_block as _amb
-    from petsc4py import PETSc
     A.zeroEntries()
-    _amb(A, J, bcs=bcs, diagonal=1.0)
+    _petsc.assemble_matrix_block(A, J, bcs=bcs, diagonal=1.0)
     A.assemble(PETSc.Mat.AssemblyType.FINAL if final else PETSc.Mat.AssemblyType.FLUSH)
 
 
 def assemble_vector(L, b=None):
     """Assemble a compiled linear form into a (new) ghosted PETSc vector, ghosts accumulated."""
-    from dolfinx.fem.petsc import assemble_vector as _av
-    from petsc4py import PETSc
     if b is None:
-        b = _av(L)
+        b = _petsc.assemble_vector(L)
     else:
         with b.localForm() as bl:
             bl.set(0.0)
-        _av(b, L)
+        _petsc.assemble_vector(b, L)
     b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
     return b
 
 
 def assemble_matrix(a, bcs=None):
     """Assemble a compiled bilinear form into a new assembled PETSc matrix."""
-    from dolfinx.fem.petsc import assemble_matrix as _am
-    A = _am(a, bcs=bcs or [])
+    A = _petsc.assemble_matrix(a, bcs=bcs or [])
     A.assemble()
     return A
 
 
 def assemble_scalar(M) -> float:
     """Global value of a compiled functional (summed over ranks)."""
-    from mpi4py import MPI
     local = fem.assemble_scalar(M)
     comm = M.mesh.comm if hasattr(M, "mesh") and M.mesh is not None else MPI.COMM_WORLD
     return comm.allreduce(local, op=MPI.SUM)

@@ -116,8 +116,7 @@ class PlateFields:
         self.name = plate.name
         V1 = compat.function_space(msh, compat.lagrange_element(msh, 1, (3,)))
         S1 = compat.function_space(msh, compat.lagrange_element(msh, 1))
-        pts = V1.element.interpolation_points
-        pts = pts() if callable(pts) else pts
+        pts = compat.interpolation_points(V1)
         h = plate.material.thickness
         nodal = {"displacement": plate.r - plate.R,
                  "von_mises_top": plate.von_mises(0.5 * h),

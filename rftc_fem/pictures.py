@@ -28,8 +28,7 @@ class PlateSampler:
         msh = plate.mesh
         self.V = compat.function_space(msh, compat.lagrange_element(msh, 1, (3,)))
         self.S = compat.function_space(msh, compat.lagrange_element(msh, 1))
-        pts = self.V.element.interpolation_points
-        pts = pts() if callable(pts) else pts
+        pts = compat.interpolation_points(self.V)
         self._r = fem.Function(self.V)
         self._s = fem.Function(self.S)
         self._er = compat.expression(plate.r, pts)

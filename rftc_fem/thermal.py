@@ -242,8 +242,7 @@ class ThermalPlate:
         if self.space_name == "hermite":
             hermite_interpolate(self.T, cell_frame(self.plate.mesh), builder)
         else:
-            pts = self.V.element.interpolation_points
-            pts = pts() if callable(pts) else pts
+            pts = compat.interpolation_points(self.V)
             X = ufl.SpatialCoordinate(self.plate.mesh)
             self.T.interpolate(compat.expression(builder(X), pts))
         self.integrator.set_initial()
