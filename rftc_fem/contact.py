@@ -18,7 +18,7 @@ commit). The pointwise law is ``forms.contact``. See docs/contact.md.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Callable, Sequence
 
 import numpy as np
@@ -146,7 +146,7 @@ def _gauss(n: int):
 class _PlateCells:
     """Cells of a plate in one field of the system: blocks, global rows, origin (material)."""
 
-    def __init__(self, plate: Plate, system, fidx: int, owned_only: bool) -> None:
+    def __init__(self, plate: Plate, system, fidx: int) -> None:
         msh = plate.mesh
         n_own = msh.topology.index_map(msh.topology.dim).size_local
         blocks = compat.cell_dofs_array(plate.V)[:n_own]
@@ -166,7 +166,7 @@ class _ReplicatedPlate(_PlateCells):
     """All cells of a master plate with their current coordinates on every rank."""
 
     def __init__(self, plate: Plate, system, fidx: int) -> None:
-        super().__init__(plate, system, fidx, owned_only=True)
+        super().__init__(plate, system, fidx)
         comm = plate.mesh.comm
         self.comm = comm
         self.gidx = np.concatenate(comm.allgather(self.gidx)).reshape(-1, 48)
@@ -258,7 +258,7 @@ class Contact:
                                    "term of the system")
         self._pairs = []
         for p in self.pairs:
-            slave = _PlateCells(self.bodies[p.slave], system, fields[p.slave], owned_only=True)
+            slave = _PlateCells(self.bodies[p.slave], system, fields[p.slave])
             m = self.bodies[p.master]
             if isinstance(m, Plate):
                 pair = _STSPair(p, slave, _ReplicatedPlate(m, system, fields[p.master]), self)
@@ -425,7 +425,59 @@ class _Evaluation:
     blocks: list | None = None
 
 
+@dataclass(frozen=True)
+class _Points:
+    """The contact points of a pair being evaluated (n of them): the pair-specific part is
+    ``site`` (STS: (xi, eta) of the closest point on the master cell; STRS: the face index)
+    and ``loc_a`` (P_a of the last accepted step in the master's parametrisation: STS
+    (xi, eta), STRS body-frame point; ``has_a``: there is one)."""
+
+    index: np.ndarray      # (n,) slave point numbers
+    NS: np.ndarray         # (n, 16) slave basis at the points
+    w: np.ndarray          # (n,) quadrature weights
+    f_ta: np.ndarray       # (n, 3) tangential traction of the last accepted step
+    site: np.ndarray
+    loc_a: np.ndarray
+    has_a: np.ndarray      # (n,) bool
+    q: np.ndarray          # (n, 48 + m) local coordinates: slave cell, then master
+    rows: np.ndarray       # (n, 48 + m) their global rows
+
+    def take(self, k: np.ndarray) -> "_Points":
+        return _Points(*(getattr(self, f.name)[k] for f in fields(self)))
+
+
+@dataclass(frozen=True)
+class _Geometry:
+    """Kinematics of contact points (..., n): slave point r_S, its projection r_P with the
+    master's normal n there, the master point r_Pa touched at the last accepted step
+    (Eqs. 20-25); ``loc``: the projection in the master's parametrisation if the pair
+    stores it from here (STRS), ``master``: what the master's residual needs (STS: master
+    basis at P, STRS: d r_P / d theta)."""
+
+    r_s: np.ndarray
+    r_p: np.ndarray
+    n: np.ndarray
+    r_pa: np.ndarray
+    master: np.ndarray
+    loc: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class _Traction:
+    """Law output at contact points (Eqs. 23, 27-28) and the projection to store."""
+
+    g_n: np.ndarray
+    f_t: np.ndarray
+    f: np.ndarray
+    active: np.ndarray
+    slipping: np.ndarray
+    loc: np.ndarray | None
+
+
 class _PairBase:
+    """The evaluation shared by STS and STRS pairs: gather, locate (pair-specific), gap and
+    slip, penalty law, residual and complex-step Jacobian of each active point."""
+
     def __init__(self, pair: ContactPair, slave: _PlateCells, owner: Contact) -> None:
         self.pair, self.slave, self.owner = pair, slave, owner
         self.law = pair.law
@@ -531,14 +583,54 @@ class _PairBase:
             ev.blocks = ev.jacobian() if ev.jacobian is not None else []
         return ev.state, ev.res_rows, ev.blocks
 
-    def _jacobian_blocks(self, res_fun, q_local, rows):
-        """Complex-step Jacobian of res_fun over the local coordinates (n, m)."""
-        n, m = q_local.shape
-        qc = np.broadcast_to(q_local.astype(complex), (m, n, m)).copy()
+    def _history(self, state: _State) -> tuple[np.ndarray, np.ndarray]:
+        """(P_a, f_Ta) of every slave point: the committed history (none yet: ``state``'s)."""
+        s = self.committed if self.committed is not None else state
+        return s.loc, s.f_t
+
+    def _residual(self, pts: _Points, q: np.ndarray):
+        """Residual (..., n, 48 + m) of the points at local coordinates q (..., n, 48 + m)
+        and their traction: w S_cf^T (f_N + f_T) (Eqs. 29, 33, 34); complex-safe."""
+        g = self._geometry(pts, q)
+        f, g_n, f_t, active, slipping = law_forms.contact_traction(
+            g.r_s, g.r_p, g.n, self.offset, g.r_pa - g.r_p, pts.f_ta, self.law)  # Δu_cf = -Δr_P
+        fw = f * pts.w[:, None]
+        res_s = pts.NS[..., :, None] * fw[..., None, :]
+        res = np.concatenate([res_s.reshape(res_s.shape[:-2] + (48,)),
+                              self._master_residual(g, fw)], axis=-1)
+        return res, _Traction(g_n, f_t, f, active, slipping, g.loc)
+
+    def _evaluation(self, config) -> _Evaluation:
+        hit = self._cached(self._key(config))
+        if hit is not None:
+            return hit
+        state = self._empty_state()
+        pts = self._locate(config, state)
+        ev = self._cache = _Evaluation(self._key(config), state, [])
+        if pts is None:
+            return ev
+        res, tr = self._residual(pts, pts.q)
+        k = pts.index
+        if tr.loc is not None:
+            state.loc[k] = tr.loc
+        state.g_n[k], state.f_t[k], state.f[k] = tr.g_n, tr.f_t, tr.f
+        state.active[k], state.slipping[k] = tr.active, tr.slipping
+        act = np.nonzero(tr.active)[0]
+        if len(act) == 0:
+            return ev
+        ev.res_rows = [(pts.rows[act].ravel(), res[act].ravel())]
+        on = pts.take(act)
+        ev.jacobian = lambda: self._jacobian_blocks(on)
+        return ev
+
+    def _jacobian_blocks(self, pts: _Points):
+        """Complex-step Jacobian of each point's residual over its local coordinates."""
+        n, m = pts.q.shape
+        qc = np.broadcast_to(pts.q.astype(complex), (m, n, m)).copy()
         qc[np.arange(m), :, np.arange(m)] += 1j * _H
-        R = res_fun(qc)                                                # (m, n, m_res)
-        Jm = np.moveaxis(R.imag / _H, 0, -1)                          # (n, m_res, m)
-        return [(rows[k], rows[k], Jm[k]) for k in range(n)]
+        R = self._residual(pts, qc)[0]                                 # (m, n, m)
+        Jm = np.moveaxis(R.imag / _H, 0, -1)                          # (n, m, m)
+        return [(pts.rows[k], pts.rows[k], Jm[k]) for k in range(n)]
 
 
 class _STSPair(_PairBase):
@@ -722,76 +814,52 @@ class _STSPair(_PairBase):
         cell, xi, self.cand_xi = self._closest(r_s, qm_all, self.cand, xi0)
         return cell, xi
 
-    def _residual(self, NS, qs, qm, xi, xi_a, has_a, f_ta, w):
-        """Residual (..., n, 96) of contact points and their state; complex-safe."""
-        if np.iscomplexobj(qm) or np.iscomplexobj(qs):
-            xi = self._project(law_forms.surface(NS[None], qs)[0], qm,
+    def _geometry(self, pts: _Points, q: np.ndarray) -> _Geometry:
+        """Closest point on the bicubic master (complex q: re-projected, 3 Newton steps)."""
+        qs = q[..., :48].reshape(q.shape[:-1] + (16, 3))
+        qm = q[..., 48:].reshape(q.shape[:-1] + (16, 3))
+        xi, xi_a = pts.site, pts.loc_a
+        if np.iscomplexobj(q):
+            xi = self._project(law_forms.surface(pts.NS[None], qs)[0], qm,
                                np.broadcast_to(xi, qm.shape[:-2] + (2,)).astype(complex), 3)
-        r_s = law_forms.surface(NS[None], qs)[0]
+        r_s = law_forms.surface(pts.NS[None], qs)[0]
         B = law_forms.bfs_basis(xi[..., 0], xi[..., 1])
         r_p, rx, ry = law_forms.surface(B[:3], qm)
         nb = np.cross(rx, ry) * self.nsign
         n = nb / law_forms.norm(nb)[..., None]
         r_pa = law_forms.surface(law_forms.bfs_basis(xi_a[:, 0], xi_a[:, 1])[:1], qm)[0]
-        r_pa = np.where(has_a[:, None], r_pa, r_p)
-        du = r_pa - r_p                                   # Δu_cf = -Δr_P (Eqs. 24-25)
-        f, g_n, f_t, active, slipping = law_forms.contact_traction(
-            r_s, r_p, n, self.offset, du, f_ta, self.law)
-        fw = f * w[:, None]
-        res_s = NS[..., :, None] * fw[..., None, :]
-        res_m = -B[0][..., :, None] * fw[..., None, :]
-        res = np.concatenate([res_s.reshape(res_s.shape[:-2] + (48,)),
-                              res_m.reshape(res_m.shape[:-2] + (48,))], axis=-1)
-        return res, g_n, f_t, f, active, slipping
+        r_pa = np.where(pts.has_a[:, None], r_pa, r_p)
+        return _Geometry(r_s, r_p, n, r_pa, B[0])
+
+    @staticmethod
+    def _master_residual(g: _Geometry, fw: np.ndarray) -> np.ndarray:
+        res_m = -g.master[..., :, None] * fw[..., None, :]
+        return res_m.reshape(res_m.shape[:-2] + (48,))
 
     def _key(self, config) -> np.ndarray:
         return np.concatenate([config[0].ravel(), config[1].ravel(), *self._history_key(),
                                [self.cand_version]])
 
-    def _evaluation(self, config) -> _Evaluation:
-        hit = self._cached(self._key(config))
-        if hit is not None:
-            return hit
+    def _locate(self, config, state: _State) -> _Points | None:
+        """Closest points over the candidates (grown first if the motion outran them)."""
         qs_c, qm_all = config
         r_s = self.slave_points(qs_c)
         self._grow(r_s, qm_all)
         m = self.master
-        state = self._empty_state()
-        ev = self._cache = _Evaluation(self._key(config), state, [])
-        qs = qs_c[self.cell_of]
-        loc_a = self.committed.loc if self.committed is not None else state.loc
-        fta_all = self.committed.f_t if self.committed is not None else state.f_t
+        loc_a, fta_all = self._history(state)
         cell, xi = self._search(r_s, qm_all, loc_a)
         found = np.nonzero(cell >= 0)[0]
         state.loc[found] = m.X0[cell[found]] + xi[found] @ m.J.T
         if len(found) == 0:
-            return ev
-        c = cell[found]
+            return None
+        c, sc = cell[found], self.cell_of[found]
         xi_a = np.einsum("ij,nj->ni", m.Jinv, loc_a[found] - m.X0[c])
         has_a = np.all(np.isfinite(xi_a), axis=1)
         xi_a = np.where(has_a[:, None], xi_a, 0.5)
-        args = (self.NS[found], qs[found], qm_all[c], xi[found], xi_a, has_a, fta_all[found],
-                self.weights[found])
-        res, g_n, f_t, f, active, slipping = self._residual(*args)
-        state.g_n[found], state.f_t[found], state.f[found] = g_n, f_t, f
-        state.active[found], state.slipping[found] = active, slipping
-        act = np.nonzero(active)[0]
-        if len(act) == 0:
-            return ev
-        pts = found[act]
-        rows = np.concatenate([self.slave.gidx[self.cell_of[pts]], m.gidx[c[act]]], axis=1)
-        ev.res_rows = [(rows.ravel(), res[act].ravel())]
-        q_local = np.concatenate([qs[pts].reshape(-1, 48), qm_all[c[act]].reshape(-1, 48)], 1)
-        NS, xi_p, xi_ap, hap, fta, w = (a[act] for a in (args[0], args[3], xi_a, has_a,
-                                                         args[6], args[7]))
-
-        def fun(qc):
-            return self._residual(NS, qc[..., :48].reshape(qc.shape[:-1] + (16, 3)),
-                                  qc[..., 48:].reshape(qc.shape[:-1] + (16, 3)),
-                                  xi_p, xi_ap, hap, fta, w)[0]
-
-        ev.jacobian = lambda: self._jacobian_blocks(fun, q_local, rows)
-        return ev
+        q = np.concatenate([qs_c[sc].reshape(-1, 48), qm_all[c].reshape(-1, 48)], axis=1)
+        rows = np.concatenate([self.slave.gidx[sc], m.gidx[c]], axis=1)
+        return _Points(found, self.NS[found], self.weights[found], fta_all[found], xi[found],
+                       xi_a, has_a, q, rows)
 
 
 class _STRSPair(_PairBase):
@@ -855,26 +923,33 @@ class _STRSPair(_PairBase):
             dA.append(frame.derivatives(q[3:])[0])
         return np.array(A), np.array(dA)
 
-    def _residual(self, NS, qs, qc, face, rho_a, has_a, f_ta, w):
-        """Residual (D, n, 54) for qs (D, n, 16, 3), qc (D, 6); complex-safe."""
+    def _geometry(self, pts: _Points, q: np.ndarray) -> _Geometry:
+        """Projection on each point's face in the body frame, rho_P = rho - ((rho - p).n) n,
+        r_P = r_c + A rho_P. The body's coordinates are those of the first point (the same
+        for all); without a leading axis on q, none on the result either."""
+        qb = q if q.ndim == 3 else q[None]
+        qs = qb[..., :48].reshape(qb.shape[:-1] + (16, 3))
+        qc = qb[:, 0, 48:]
         A, dA = self._frames(qc)
         rc = qc[:, None, :3]
-        r_s = np.einsum("ni,dnic->dnc", NS, qs)
+        r_s = np.einsum("ni,dnic->dnc", pts.NS, qs)
         rho = np.einsum("dji,dnj->dni", A, r_s - rc)           # A^T (r_S - r_c)
-        p, nf = self.fp[face], self.fn[face]
+        p, nf = self.fp[pts.site], self.fn[pts.site]
         rho_p = rho - law_forms.dot(rho - p, nf)[..., None] * nf
         r_p = rc + np.einsum("dij,dnj->dni", A, rho_p)
         n = np.einsum("dij,nj->dni", A, nf)
-        r_pa = rc + np.einsum("dij,nj->dni", A, np.where(has_a[:, None], rho_a, 0.0))
-        r_pa = np.where(has_a[:, None], r_pa, r_p)
-        du = r_pa - r_p
-        f, g_n, f_t, active, slipping = law_forms.contact_traction(
-            r_s, r_p, n, self.offset, du, f_ta, self.law)
-        fw = f * w[:, None]
-        res_s = (NS[:, :, None] * fw[..., None, :]).reshape(fw.shape[:-1] + (48,))
+        has_a = pts.has_a[:, None]
+        r_pa = rc + np.einsum("dij,nj->dni", A, np.where(has_a, pts.loc_a, 0.0))
+        r_pa = np.where(has_a, r_pa, r_p)
         drp = np.einsum("dkij,dnj->dnki", dA, rho_p)           # d r_P / d theta_k
-        res_c = np.concatenate([-fw, -np.einsum("dnki,dni->dnk", drp, fw)], axis=-1)
-        return np.concatenate([res_s, res_c], -1), g_n, f_t, f, active, slipping, rho_p
+        g = _Geometry(r_s, r_p, n, r_pa, drp, rho_p)
+        if q.ndim == 3:
+            return g
+        return _Geometry(*(getattr(g, f.name)[0] for f in fields(g)))
+
+    @staticmethod
+    def _master_residual(g: _Geometry, fw: np.ndarray) -> np.ndarray:
+        return np.concatenate([-fw, -np.einsum("...nki,...ni->...nk", g.master, fw)], axis=-1)
 
     def _select_faces(self, rho):
         """Per point the face it is closest to / least inside (max signed distance among
@@ -887,60 +962,30 @@ class _STRSPair(_PairBase):
         best = d[np.arange(len(d)), face]
         return np.where(np.isfinite(best), face, -1), best
 
-    def _evaluation(self, config) -> _Evaluation:
-        key = np.concatenate([config[0].ravel(), config[1], *self._history_key()])
-        hit = self._cached(key)
-        if hit is not None:
-            return hit
+    def _key(self, config) -> np.ndarray:
+        return np.concatenate([config[0].ravel(), config[1], *self._history_key()])
+
+    def _locate(self, config, state: _State) -> _Points | None:
+        """Each point's face; beyond the margin a point is inactive, its projection and gap
+        in closed form; the points within it are evaluated."""
         qs_c, q_c = config
         rho_all = self._body_points(config)
         face, dist = self._select_faces(rho_all)
         near = (face >= 0) & (dist <= self.margin)
         self._declare(np.unique(self.cell_of[near]))
-        term = self.master.term
-        state = self._empty_state()
-        ev = self._cache = _Evaluation(key, state, [])
-        # beyond the margin a point is inactive: its projection and gap in closed form
         far = np.nonzero((face >= 0) & ~near)[0]
         nf = self.fn[face[far]]
         state.g_n[far] = dist[far] - self.offset
         state.loc[far] = rho_all[far] - dist[far, None] * nf
         found = np.nonzero(near)[0]
         if len(found) == 0:
-            return ev
-        qs = qs_c[self.cell_of]
-        loc_a = self.committed.loc if self.committed is not None else state.loc
-        fta_all = self.committed.f_t if self.committed is not None else state.f_t
+            return None
+        loc_a, fta_all = self._history(state)
         rho_a = loc_a[found]
         has_a = np.all(np.isfinite(rho_a), axis=1)
-        args = (self.NS[found], qs[found][None], q_c[None], face[found], rho_a, has_a,
-                fta_all[found], self.weights[found])
-        res, g_n, f_t, f, active, slipping, rho_p = self._residual(*args)
-        state.loc[found] = rho_p[0]
-        state.g_n[found], state.f_t[found], state.f[found] = g_n[0], f_t[0], f[0]
-        state.active[found], state.slipping[found] = active[0], slipping[0]
-        act = np.nonzero(active[0])[0]
-        if len(act) == 0:
-            return ev
-        pts = found[act]
-        b = term.rows
-        rows = np.concatenate([self.slave.gidx[self.cell_of[pts]],
-                               np.broadcast_to(b, (len(pts), 6))], axis=1)
-        ev.res_rows = [(rows.ravel(), res[0][act].ravel())]
-        NS, fc, ra, ha, fta, w = (a[act] for a in (args[0], args[3], rho_a, has_a, args[6],
-                                                   args[7]))
-        qsa = qs[pts].reshape(-1, 48)
-
-        def blocks():
-            # 48 slave directions (A real) + 6 rigid directions, each over all points
-            n_act, D = len(pts), 54
-            qs_d = np.broadcast_to(qsa.astype(complex), (D, n_act, 48)).copy()
-            qs_d[np.arange(48), :, np.arange(48)] += 1j * _H
-            qc_d = np.broadcast_to(q_c.astype(complex), (D, 6)).copy()
-            qc_d[48 + np.arange(6), np.arange(6)] += 1j * _H
-            R = self._residual(NS, qs_d.reshape(D, n_act, 16, 3), qc_d, fc, ra, ha, fta, w)[0]
-            Jm = np.moveaxis(R.imag / _H, 0, -1)                          # (n, 54, 54)
-            return [(rows[k], rows[k], Jm[k]) for k in range(n_act)]
-
-        ev.jacobian = blocks
-        return ev
+        sc, n = self.cell_of[found], len(found)
+        q = np.concatenate([qs_c[sc].reshape(-1, 48), np.broadcast_to(q_c, (n, 6))], axis=1)
+        rows = np.concatenate([self.slave.gidx[sc],
+                               np.broadcast_to(self.master.term.rows, (n, 6))], axis=1)
+        return _Points(found, self.NS[found], self.weights[found], fta_all[found],
+                       face[found], rho_a, has_a, q, rows)
