@@ -8,7 +8,7 @@ one matrix in its block layout.
 from __future__ import annotations
 
 import logging
-from typing import Protocol, Sequence
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 import ufl
@@ -61,6 +61,10 @@ class MonolithicSystem:
     matrix is used as it is.
     """
 
+    matrix_listeners: list[Callable[[PETSc.Mat], None]]
+    """Called with the new matrix whenever the bordered matrix is rebuilt (a solver holding
+    ``A`` rebinds it)."""
+
     def __init__(self, unknowns: Sequence[fem.Function], residuals: Sequence[ufl.Form],
                  bcs: Sequence[fem.DirichletBC] | None = None,
                  form_options: dict | None = None,
@@ -85,6 +89,7 @@ class MonolithicSystem:
             self.J = [[None if a is None else compat.form(a, opts)
                        for a in row] for row in J]
         self.terms = list(global_terms or [])
+        self.matrix_listeners = []
         # one field, no global unknowns: a blocked (BAIJ, 3x3 blocks) matrix fills several
         # times faster than AIJ (docs/benchmarks.md)
         self._single = len(self.unknowns) == 1 and not self.terms
@@ -138,13 +143,12 @@ class MonolithicSystem:
         self._r0 = Af.getOwnershipRange()[0]
         self._ranges = np.array(comm.allgather(self._r0))
         self._n_own = n_own
-        self.A = PETSc.Mat().createAIJ(((n_own, N), (n_own, N)), comm=comm)
+        lg = np.concatenate([self._lg, np.arange(self.n_fields_global, N, dtype=np.int64)])
+        self._lgmap = PETSc.LGMap().create(lg.astype(PETSc.IntType), comm=comm)
         self.matrix_builds = 0
         self._pattern_stale = False
+        self._retired: PETSc.Mat | None = None   # the previous matrix (see _build_matrix)
         self._build_matrix()
-        lg = np.concatenate([self._lg, np.arange(self.n_fields_global, N, dtype=np.int64)])
-        lgmap = PETSc.LGMap().create(lg.astype(PETSc.IntType), comm=comm)
-        self.A.setLGMap(lgmap, lgmap)
         self._bf = self.b
         self.b = self.A.createVecLeft()
         self.x = self.A.createVecRight()
@@ -156,9 +160,12 @@ class MonolithicSystem:
         self._pattern_stale = True
 
     def _build_matrix(self) -> None:
-        """(Re-)preallocate the bordered matrix ``self.A`` in place with the field pattern
-        united with the terms' current ``pattern()`` blocks: SNES keeps its handle and the
-        LU redoes its symbolic analysis (the nonzero state changes). Collective."""
+        """A new bordered matrix ``self.A`` preallocated with the field pattern united with
+        the terms' current ``pattern()`` blocks; the ``matrix_listeners`` rebind it (SNES
+        then sets up its LU afresh). A new matrix, not a re-preallocation in place: with
+        PETSc 3.22 the MUMPS factorization of a distributed matrix re-preallocated in place
+        crashes. The previous matrix is kept until the next build, as the SNES callback that
+        asked for this one still holds it. Collective."""
         comm, N = self.comm, self.n_fields_global + self.n_global
         blocks = [(np.asarray(r, np.int64), np.asarray(c, np.int64))
                   for term in self.terms for r, c in term.pattern()]
@@ -173,12 +180,16 @@ class MonolithicSystem:
         keys = np.unique(rows * N + cols)
         indptr = np.zeros(self._n_own + 1, dtype=np.int64)
         np.cumsum(np.bincount(keys // N, minlength=self._n_own), out=indptr[1:])
-        A = self.A
+        A = PETSc.Mat().createAIJ(((self._n_own, N), (self._n_own, N)), comm=comm)
         A.setPreallocationCSR((indptr.astype(PETSc.IntType), (keys % N).astype(PETSc.IntType)))
         A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
+        A.setLGMap(self._lgmap, self._lgmap)
+        self._retired, self.A = self.A, A
         self.matrix_builds += 1
         self._pattern_stale = False
+        for listener in self.matrix_listeners:
+            listener(A)
 
     def _bc_global_rows(self) -> np.ndarray:
         """Owned global rows of the field Dirichlet DOFs."""
@@ -274,13 +285,16 @@ class MonolithicSystem:
         b.getArray(readonly=False)[rows - r0] = 0.0
 
     def jacobian(self, snes, x: PETSc.Vec, A: PETSc.Mat, P: PETSc.Mat) -> None:
-        """SNES Jacobian callback: exact block Jacobian, identity on BC rows."""
+        """SNES Jacobian callback: exact block Jacobian, identity on BC rows. If the terms'
+        pattern changed, the Jacobian goes into the new ``self.A`` in place of ``A``/``P``."""
         with common.Timer("~rftc: assemble jacobian"):
             self.scatter(x)
             # the terms first: evaluating them may change their pattern (contact)
             blocks = [b for term in self.terms for b in term.contribute(jacobian=True)[1]]
             if self.terms and self.comm.allreduce(self._pattern_stale, op=MPI.LOR):
+                old = self.A.handle    # SNES passes new Python wrappers of its Mat
                 self._build_matrix()
+                A, P = (self.A if M.handle == old else M for M in (A, P))
             with common.Timer("~rftc: jacobian kernels"):  # DOLFINx's share (profiling.py)
                 if self._single:
                     compat.assemble_matrix_into(P, self.J[0][0], self.bcs)

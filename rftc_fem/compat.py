@@ -21,10 +21,6 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
-# Re-preallocating an assembled distributed matrix in place (the contact's sparse pattern
-# growing) works with PETSc 3.18 (Debian 12); with 3.22 (Debian 13) the next MUMPS
-# factorization on 2 ranks crashes (SEGV), so there a parallel contact keeps the dense pattern.
-PARALLEL_REPREALLOCATION = PETSc.Sys.getVersion() < (3, 19)
 _LEGACY = DOLFINX_VERSION < (0, 8)
 
 if _LEGACY:

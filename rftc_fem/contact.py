@@ -17,7 +17,6 @@ commit). The pointwise law is ``forms.contact``. See docs/contact.md.
 """
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass, fields
 from typing import Callable, Sequence
 
@@ -31,8 +30,6 @@ from forms.contact import ContactLaw
 from . import compat
 from .joints import RigidBodyTerm
 from .plate import Plate
-
-log = logging.getLogger(__name__)
 
 _H = 1e-30            # complex step
 _XI_TOL = 1e-8        # a projection is inside a master cell if xi in [-tol, 1 + tol]^2
@@ -210,11 +207,6 @@ class Contact:
             raise ValueError(f"points_per_axis must be a positive integer, got {points_per_axis!r}")
         if pattern not in ("proximity", "dense"):
             raise ValueError(f"contact pattern must be 'proximity' or 'dense', got {pattern!r}")
-        comm = next((b.mesh.comm for b in bodies if isinstance(b, Plate)), MPI.COMM_WORLD)
-        if pattern == "proximity" and comm.size > 1 and not compat.PARALLEL_REPREALLOCATION:
-            log.info("contact: dense pattern on %d ranks (no in-place re-preallocation of a "
-                     "distributed matrix with this PETSc)", comm.size)
-            pattern = "dense"
         self.dense = pattern == "dense"
         if not pairs:
             raise ValueError("Contact needs at least one contact pair (a scene without contact "

@@ -118,6 +118,7 @@ class NewtonSolver:
         self.snes.setOptionsPrefix(prefix)
         self.snes.setFunction(system.residual, system.b)
         self.snes.setJacobian(self._jacobian, system.A)
+        system.matrix_listeners.append(self._rebind)
         self.snes.setConvergenceHistory(length=200, reset=True)
         self.snes.setFromOptions()
         self.snes.getKSP().setFromOptions()
@@ -143,6 +144,11 @@ class NewtonSolver:
         the system changed discontinuously: step size, contact active set, ...)."""
         self._refresh = True
 
+    def _rebind(self, A: PETSc.Mat) -> None:
+        """The system rebuilt its matrix (a new pattern): SNES assembles and factorizes that
+        one from now on (its KSP takes it after this Jacobian evaluation)."""
+        self.snes.setJacobian(self._jacobian, A)
+
     def _jacobian(self, snes, x: PETSc.Vec, J: PETSc.Mat, P: PETSc.Mat) -> None:
         """SNES Jacobian callback: assemble, or keep the factorized one (P untouched, so
         PETSc's PCSetUp keeps its factorization)."""
@@ -155,7 +161,7 @@ class NewtonSolver:
         # the floor's scale changes slowly (the state) or with a refresh request (the step
         # size): re-estimated then, and every FLOOR_EVERY-th Jacobian
         if self._refresh or self._floor_age % FLOOR_EVERY == 0:
-            self.floor = self._round_off_floor(x, P)
+            self.floor = self._round_off_floor(x, self.system.A)
             self._floor_age = 0
         self._floor_age += 1
         self._have_jacobian, self._refresh, self._fresh = True, False, True
