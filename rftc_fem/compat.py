@@ -191,10 +191,9 @@ def expression(expr, points: np.ndarray) -> fem.Expression:
 
 
 def interpolation_points(V: fem.FunctionSpace) -> np.ndarray:
-    """Reference points at which V's element interpolates (a method in DOLFINx 0.5, a
-    property in 0.9)."""
-    pts = V.element.interpolation_points
-    return pts() if _LEGACY else pts
+    """Reference points at which V's element interpolates (the C++ element's method in
+    DOLFINx 0.5 and 0.9)."""
+    return V.element.interpolation_points()
 
 
 def eval_expression(e: fem.Expression, mesh: dolfinx.mesh.Mesh, cells: np.ndarray) -> np.ndarray:
