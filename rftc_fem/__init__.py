@@ -3,10 +3,10 @@ from .assembly import MonolithicSystem
 from .contact import Contact, ContactPair, RigidSurface
 from .deployment import ArrayGeometry, deployment
 from .elements import MeshNotSupportedError, cell_frame, hermite_interpolate, position_space
-from .hinges import (EdgeMoment, FixedPoint, GuideWire, Hinge, PrescribedDisplacement,
-                     TorsionalSpring, body_hinge)
+from .hinges import FixedPoint, GuideWire, Hinge, PrescribedDisplacement, body_hinge
 from .integrators import AlphaParameters, GeneralizedAlpha, ThetaMethod
 from .newton import NewtonSolver
+from .nodal_energy import EdgeMoment, TorsionalSpring
 from .plate import Plate, rectangle
 from .probes import PlateProbes
 from .shadow import ShadowCaster

@@ -1,4 +1,5 @@
-"""Hinges, torsional springs, guide wires and prescribed motion (rftc_fem/hinges.py)."""
+"""Hinges, torsional springs, guide wires and prescribed motion (rftc_fem/hinges.py,
+rftc_fem/nodal_energy.py)."""
 import json
 import os
 import subprocess
@@ -16,11 +17,12 @@ from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.elements import hermite_interpolate
-from rftc_fem.hinges import EdgeMoment, GuideWire, Hinge, PrescribedDisplacement, TorsionalSpring
+from rftc_fem.hinges import FixedPoint, GuideWire, Hinge, PrescribedDisplacement
 from rftc_fem.joints import Clamp, RigidBodyTerm
 from rftc_fem.rigid import RigidBody
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.newton import NewtonSolver
+from rftc_fem.nodal_energy import EdgeMoment, TorsionalSpring
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.simulation import Simulation, solve_static
 
@@ -188,7 +190,6 @@ def test_fixed_points_prop_a_cantilever():
     positions give the same state, and the multipliers equal the reactions read off the
     unconstrained residual there; the props carry about the beam's 3/8 q L b (point props at
     the corners let the tip edge sag a little between them)."""
-    from rftc_fem.hinges import FixedPoint
     L, b, q = 1.0, 0.2, 50.0
     mat = PlateMaterial(E=1e9, nu=0.0, rho=1.0, thickness=0.01)
 
