@@ -467,8 +467,10 @@ class _Traction:
 
 
 class _PairBase:
-    """The evaluation shared by STS and STRS pairs: gather, locate (pair-specific), gap and
-    slip, penalty law, residual and complex-step Jacobian of each active point."""
+    """The evaluation shared by STS and STRS pairs: gather, locate, gap and slip, penalty
+    law, residual and complex-step Jacobian of each active point. A pair gives its master's
+    part: ``configuration``, ``_key`` (what an evaluation depends on), ``_locate`` (the
+    points to evaluate), ``_geometry`` (r_P, n, r_Pa) and ``_master_residual``."""
 
     def __init__(self, pair: ContactPair, slave: _PlateCells, owner: Contact) -> None:
         self.pair, self.slave, self.owner = pair, slave, owner

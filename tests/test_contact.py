@@ -4,6 +4,10 @@ Scenes in contact_case.py: a 0.5 m square plate (rho h = 5.4 kg/m^2, 2x2 cells, 
 points per cell) on a rigid plane or on an equal plate; eps_N = eps_T = 1e5 N/m^3 (Sec. 7.2).
 """
 import json
+import os
+import subprocess
+import sys
+from math import comb
 
 import numpy as np
 import pytest
@@ -240,7 +244,6 @@ def test_candidates_found_within_a_step_get_the_history_of_its_start():
 def test_control_net_bounds_the_patch():
     """The Bézier net of a BFS patch evaluates, with Bernstein polynomials, to the same
     surface as the Hermite basis, and its box contains the patch."""
-    from math import comb
     rng = np.random.default_rng(3)
     q = rng.normal(size=(4, 16, 3))
     net = control_net(q).reshape(4, 4, 4, 3)
@@ -402,10 +405,6 @@ def test_stick_slip_cycle():
 # -- MPI ------------------------------------------------------------------------------
 @pytest.mark.parametrize("case", ["incline", "drop"])
 def test_mpi_matches_serial(case):
-    from conftest import run_script  # noqa: F401  (same environment as the scripts' tests)
-    import os
-    import subprocess
-    import sys
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
     script = str(ROOT / "tests" / "contact_case.py")

@@ -24,6 +24,7 @@ from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.newton import NewtonSolver
 from rftc_fem.nodal_energy import EdgeMoment, TorsionalSpring
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.probes import PlateProbes
 from rftc_fem.simulation import Simulation, solve_static
 
 MAT = PlateMaterial(E=1e9, nu=0.3, rho=10.0, thickness=0.01)
@@ -96,7 +97,6 @@ def spring_case(k=100.0, M=50.0, nx=2, ny=1, steps=5):
 
     stats = solve_static(NewtonSolver(system, prefix="rftc_hinge_spring_"), load, steps=steps)
     dphi = spring.fold_angles() - phi0
-    from rftc_fem.probes import PlateProbes
     zc = PlateProbes(b.mesh, {"C": (1.0, 0.0)}, {"z": b.r[2]}).values()
     zc = MPI.COMM_WORLD.bcast(None if zc is None else float(zc[0]), root=0)
     return {"status": stats.status, "dphi": float(spring.weights @ dphi),
@@ -135,7 +135,6 @@ def test_point_driven_along_a_wire_follows_the_drive():
     alpha = GeneralizedAlpha(plate.r, AlphaParameters(0.6))
     F = plate.dynamic_residual(alpha.acceleration, alpha.velocity)
     system = MonolithicSystem([plate.r], [F], [root], global_terms=[wire, drive])
-    from rftc_fem.probes import PlateProbes
     probe = PlateProbes(plate.mesh, {"D": (1.0, 0.5)},
                         {c: plate.r[i] for i, c in enumerate("xyz")})
     errors = []
