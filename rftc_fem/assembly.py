@@ -147,8 +147,8 @@ class MonolithicSystem:
         self._lgmap = PETSc.LGMap().create(lg.astype(PETSc.IntType), comm=comm)
         self.matrix_builds = 0
         self._pattern_stale = False
-        self._retired: PETSc.Mat | None = None   # the previous matrix (see _build_matrix)
         self._build_matrix()
+        self._retired: PETSc.Mat | None = None   # the previous matrix (see _build_matrix)
         self._bf = self.b
         self.b = self.A.createVecLeft()
         self.x = self.A.createVecRight()
