@@ -1,4 +1,5 @@
-"""Hinges, torsional springs, guide wires and prescribed motion (rftc_fem/hinges.py)."""
+"""Hinges, torsional springs, guide wires and prescribed motion (rftc_fem/hinges.py,
+rftc_fem/nodal_energy.py)."""
 import json
 import os
 import subprocess
@@ -16,12 +17,14 @@ from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.elements import hermite_interpolate
-from rftc_fem.hinges import EdgeMoment, GuideWire, Hinge, PrescribedDisplacement, TorsionalSpring
+from rftc_fem.hinges import FixedPoint, GuideWire, Hinge, PrescribedDisplacement
 from rftc_fem.joints import Clamp, RigidBodyTerm
 from rftc_fem.rigid import RigidBody
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.newton import NewtonSolver
+from rftc_fem.nodal_energy import EdgeMoment, TorsionalSpring
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.probes import PlateProbes
 from rftc_fem.simulation import Simulation, solve_static
 
 MAT = PlateMaterial(E=1e9, nu=0.3, rho=10.0, thickness=0.01)
@@ -94,7 +97,6 @@ def spring_case(k=100.0, M=50.0, nx=2, ny=1, steps=5):
 
     stats = solve_static(NewtonSolver(system, prefix="rftc_hinge_spring_"), load, steps=steps)
     dphi = spring.fold_angles() - phi0
-    from rftc_fem.probes import PlateProbes
     zc = PlateProbes(b.mesh, {"C": (1.0, 0.0)}, {"z": b.r[2]}).values()
     zc = MPI.COMM_WORLD.bcast(None if zc is None else float(zc[0]), root=0)
     return {"status": stats.status, "dphi": float(spring.weights @ dphi),
@@ -133,7 +135,6 @@ def test_point_driven_along_a_wire_follows_the_drive():
     alpha = GeneralizedAlpha(plate.r, AlphaParameters(0.6))
     F = plate.dynamic_residual(alpha.acceleration, alpha.velocity)
     system = MonolithicSystem([plate.r], [F], [root], global_terms=[wire, drive])
-    from rftc_fem.probes import PlateProbes
     probe = PlateProbes(plate.mesh, {"D": (1.0, 0.5)},
                         {c: plate.r[i] for i, c in enumerate("xyz")})
     errors = []
@@ -188,7 +189,6 @@ def test_fixed_points_prop_a_cantilever():
     positions give the same state, and the multipliers equal the reactions read off the
     unconstrained residual there; the props carry about the beam's 3/8 q L b (point props at
     the corners let the tip edge sag a little between them)."""
-    from rftc_fem.hinges import FixedPoint
     L, b, q = 1.0, 0.2, 50.0
     mat = PlateMaterial(E=1e9, nu=0.0, rho=1.0, thickness=0.01)
 
