@@ -541,7 +541,14 @@ def _shadow_exit(h: "Histories") -> Outcome:
 CLAIMS.append(Claim(
     "7.2-a", "Sec. 7.2, Fig. 22", "for t < 50 s, the temperature gradient at point P has a zero "
     "value: P is in the shadow region", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
-    _shadow_exit))
+    _shadow_exit,
+    reason="not explained. Panels 1-2 and 3-4 start as V's whose bases A-B and B-D are only "
+           "2a sin(theta0/2) = 4.4 cm long, so a few cm of drive folds them down (P at "
+           "z = -1.0 m by t = 8 s), and P is uncovered once panel 2 swings clear, at 22 s. "
+           "The paper's s0 read literally (`deploy_array.py --stowed face_desc`: panel 1 "
+           "stowed against the satellite face, D starting at s0 = a cos(theta0/2)) lights P "
+           "even sooner, at 1.9 s (60 s runs, docs/deployment.md), so the stowed geometry is "
+           "not the cause"))
 
 
 def _heating_rates(h: "Histories") -> Outcome:
@@ -622,9 +629,14 @@ CLAIMS.append(Claim(
     "thermal stress at 90 s and 120 s; after deployment the stress distribution of the four "
     "panels is relatively balanced", "largest von Mises stress (either face) of each panel "
     "in fields.xdmf at the output time nearest to 30, 60, 90, 120, 200 s: (1, 2) > (3, 4), then "
-    "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses, reason="not yet investigated; a candidate is the stowed geometry: here the tip D "
-           "starts on the satellite's hinge line (s0 = 0, docs/deployment.md), the paper's "
-           "Eq. (55) starts D at s0 = 0.25 L^P cos(theta_0/2)"))
+    "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses,
+    reason="panels 1-2 do carry more stress than 3-4 at 30 and 60 s here, but not because of "
+           "contact: the panel-panel contact is active only from 5.7 to 12.7 s (at most 2 "
+           "points, 0.38 N) and nothing touches at 30 or 60 s (60 s run of "
+           "`deploy_array.py --t-end 60`). The later ranking (3-4 above 1-2 at 90 and 120 s) is "
+           "not investigated. With the paper's s0 read literally (`--stowed face_desc`) panel "
+           "3 is the most stressed at 60 s, so that geometry does not give the paper's order "
+           "either"))
 
 
 def _both_elements(h: "Histories") -> Outcome:
@@ -638,9 +650,15 @@ CLAIMS.append(Claim(
     "7.2.1-c", "Sec. 7.2.1", "the deployment requires a combination of STS and STRS contact "
     "elements to avoid mutual penetration", "both the panel-panel (STS) and the panel-satellite "
     "(STRS) force are non-zero at some time", _both_elements,
-    reason="not yet investigated; a candidate is the stowed geometry: here the tip D "
-           "starts on the satellite's hinge line (s0 = 0, docs/deployment.md), the paper's "
-           "Eq. (55) starts D at s0 = 0.25 L^P cos(theta_0/2)"))
+    reason="in this stowed geometry STRS cannot engage: A, B and D start on the satellite "
+           "face, panels 1-2 fold down into the triangle A-P-B at once, STS keeps it from "
+           "inverting, so every point stays at x >= x_A while x_B >= x_A, and B moves "
+           "outward in every step (dx_B/dt >= 0 in all 1556 steps of 0-60 s). A run without "
+           "the STRS pairs (`deploy_array.py --t-end 60 --strs off`) equals the default run "
+           "to 4.6e-10 m. With the paper's s0 read literally (`--stowed face_desc`, panel 1 "
+           "against the satellite face) STRS engages (t = 21.5-21.6 s, 60 points, 3.9 N) and "
+           "without it panel 1 goes 0.41 m into the satellite (min x_P = 0.592 m), but then "
+           "no STS pair is ever active: each geometry needs only one of the two elements"))
 
 
 def _converge_after_contact(h: "Histories") -> Outcome:
@@ -913,18 +931,40 @@ def check(claim: Claim, h: Histories) -> Outcome:
         return Outcome("n/a", "not evaluated", f"{type(err).__name__}: {err}")
 
 
+def existing(name: str, run: Run, base: Path, quick: bool) -> dict:
+    """The record of a run already in ``base`` (``--report-only``), whatever code made it;
+    ``current``: its code key is that of the code here."""
+    out = base / "runs" / name
+    summary = out / "summary.json"
+    s = json.loads(summary.read_text()) if summary.is_file() else {}
+    stamp = out / "paper_key.txt"
+    return {"name": name, "reused": True, "status": s.get("status", "missing summary.json"),
+            "returncode": 0, "wall_time_s": s.get("wall_time_s"),
+            "current": stamp.is_file() and stamp.read_text() == code_key(run, quick)}
+
+
 def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]],
-           figures: dict[str, str], wall: float, quick: bool) -> str:
-    """docs/paper.md: per claim the paper's words, our number, the verdict and the reason."""
+           figures: dict[str, str], wall: float | None, quick: bool) -> str:
+    """docs/paper.md: per claim the paper's words, our number, the verdict and the reason.
+    ``wall``: the pipeline's wall time, None for ``--report-only``."""
     counts: dict[str, int] = {}
     for _, o in outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1
+    run_walls = [r["wall_time_s"] for r in records if r.get("wall_time_s") is not None]
+    if wall is not None:
+        timing = (f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
+                  f"({sum(not r['reused'] for r in records)} runs made, "
+                  f"{sum(r['reused'] for r in records)} reused).")
+    else:
+        stale = sum(not r["current"] for r in records)
+        timing = (f"Report redrawn from the runs already there (`--report-only`): "
+                  f"{len(records) - stale} of {len(records)} runs were made by the code here, "
+                  f"{stale} by other code. The runs' own wall times add up to "
+                  f"{sum(run_walls):.0f} s (longest {max(run_walls, default=0.0):.0f} s).")
     lines = ["# The paper's claims, checked", "",
              "Generated by `make paper" + ("-quick" if quick else "") + "` (scripts/paper.py) "
              "from the runs' probe histories; do not edit by hand.", "",
-             f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
-             f"({sum(not r['reused'] for r in records)} runs made, "
-             f"{sum(r['reused'] for r in records)} reused). Verdicts: " +
+             timing + " Verdicts: " +
              ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + ".", "",
              *(["**Quick runs** (each script's `--quick`: coarse meshes, seconds instead of "
                 "the paper's durations): this checks the pipeline, the verdicts are not the "
@@ -966,6 +1006,9 @@ def main(argv: list[str] | None = None) -> dict:
                    help="only runs whose name starts with one of these (e.g. s61 s72_basic)")
     p.add_argument("--docs", action="store_true",
                    help="also write docs/paper.md (full runs only)")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: draw the figures and check the claims from the runs "
+                        "already in --out (the report says which were made by other code)")
     args = cli.parse(p, argv)
     if args.docs and args.quick:
         raise cli.UsageError("--docs takes the full runs; drop --quick")
@@ -974,7 +1017,9 @@ def main(argv: list[str] | None = None) -> dict:
     base = args.out.resolve()
     names = [n for n in RUNS if args.only is None or any(n.startswith(o) for o in args.only)]
     start = time.perf_counter()
-    if comm.size > 1:                         # groups of one rank, each with its share
+    if args.report_only:
+        records = [existing(n, RUNS[n], base, args.quick) for n in names]
+    elif comm.size > 1:                       # groups of one rank, each with its share
         group = comm.Split(color=comm.rank, key=0)
         mine = schedule(names, comm.size)[comm.rank]
         records = [execute(n, RUNS[n], base, args.quick) for n in mine]
@@ -993,7 +1038,8 @@ def main(argv: list[str] | None = None) -> dict:
     h = Histories(base, done)
     figures = {f.name: draw(f, h, base) for f in FIGURES}
     outcomes = [(c, check(c, h)) for c in CLAIMS]
-    text = report(base, records, outcomes, figures, wall, args.quick)
+    text = report(base, records, outcomes, figures, None if args.report_only else wall,
+                  args.quick)
     (base / "paper.md").write_text(text)
     (base / "claims.json").write_text(json.dumps(
         [{"id": c.id, "where": c.where, "words": c.words, "quantity": c.quantity,

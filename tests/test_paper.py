@@ -48,3 +48,19 @@ def test_unchanged_run_is_reused_changed_one_is_not(paper, tmp_path):
     assert not third["reused"] and third["status"] == "completed"
     s = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text())
     assert s["status"] == "completed"
+
+
+@pytest.mark.serial
+def test_report_only_names_runs_made_by_other_code(paper, tmp_path, monkeypatch):
+    run = paper.Run("verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
+    made = paper.execute("v", run, tmp_path, quick=False)
+    assert made["status"] == "completed"
+    assert paper.existing("v", run, tmp_path, quick=False)["current"]
+    other = paper.Run("verification", ("clamped-plate", "--nx", "2", "--ny", "2", "--E", "2e11"))
+    record = paper.existing("v", other, tmp_path, quick=False)     # same outputs, other key
+    assert record["status"] == "completed" and not record["current"]
+    monkeypatch.setitem(paper.RUNS, "v", other)
+    text = paper.report(tmp_path, [record], [], {}, None, quick=False)
+    assert "0 of 1 runs were made by the code here, 1 by other code" in text
+    wall = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text())["wall_time_s"]
+    assert f"add up to {wall:.0f} s" in text
