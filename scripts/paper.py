@@ -544,7 +544,8 @@ CLAIMS.append(Claim(
     _shadow_exit,
     reason="not explained. Panels 1-2 and 3-4 start as V's whose bases A-B and B-D are only "
            "2a sin(theta0/2) = 4.4 cm long, so a few cm of drive folds them down (P at "
-           "z = -1.0 m by t = 8 s), and P is uncovered once panel 2 swings clear, at 22 s. "
+           "z = -1.0 m by t = 8 s) and T1_P leaves zero at 22.3 s; why P is lit then and not at "
+           "50 s is not found. "
            "The paper's s0 read literally (`deploy_array.py --stowed face_desc`: panel 1 "
            "stowed against the satellite face, D starting at s0 = a cos(theta0/2)) lights P "
            "even sooner, at 1.9 s (60 s runs, docs/deployment.md), so the stowed geometry is "
