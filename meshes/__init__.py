@@ -5,7 +5,7 @@ the global frame (pure numpy + meshio; no DOLFINx).
 ``meshes.read(path)`` checks a user's own panel mesh.
 """
 from .panel import PanelMesh, PanelMeshError, check, read, rectangle
-from .scenes import FoldedArray, Part, deployment, satellite, write
+from .scenes import STOWED, FoldedArray, Part, deployment, satellite, write
 
-__all__ = ["FoldedArray", "PanelMesh", "PanelMeshError", "Part", "check", "deployment",
-           "read", "rectangle", "satellite", "write"]
+__all__ = ["STOWED", "FoldedArray", "PanelMesh", "PanelMeshError", "Part", "check",
+           "deployment", "read", "rectangle", "satellite", "write"]

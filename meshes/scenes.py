@@ -3,8 +3,9 @@
 - ``satellite``: the Sec. 7.1 hub (a cube centred at the origin) and the array clamped along
   its root edge to the face x = hub/2, centred in y, in the plane z = 0 (Fig. 12, Table 1).
 - ``FoldedArray`` / ``deployment``: one side of the Sec. 7.2 array (Fig. 20): n equal panels
-  stowed as a zig-zag in the x-z plane with the angle theta_0 between neighbours, hinged to
-  each other along their y edges and to the satellite's face x = 1 m.
+  stowed as a zig-zag in the x-z plane with the angle theta_0 between neighbours (or panel 1
+  flat on the face and the others zig-zagged from its lower edge), hinged to each other
+  along their y edges and to the satellite's face x = 1 m.
 
 ``write`` exports a list of parts with meshio (quadrilateral panels and hexahedral boxes in
 one file with a ``part`` cell array), e.g. ``python -m meshes deployment geometry.vtu``.
@@ -59,13 +60,25 @@ def satellite(length: float = 8.0, width: float = 1.0, nx: int = 16, ny: int = 2
     return [box("hub", (0.0, 0.0, 0.0), (h, h, h)), array]
 
 
+#: stowed configurations of ``FoldedArray``
+STOWED = ("zigzag", "face_desc")
+
+
 @dataclass(frozen=True)
 class FoldedArray:
     """Stowed and deployed geometry of one side of the Sec. 7.2 array (Fig. 20).
 
-    Panel k (k = 0, 1, ...) runs from hinge point h_k in the direction
-    d_k = (+-cos(theta_0/2), 0, sin(theta_0/2)) (+ for even k): h_0 = A on the satellite's
-    face, h_n = D the tip. Deployed: all panels flat, h_k = A + k a e_x."""
+    Panel k (k = 0, 1, ...) runs from hinge point h_k in the stowed direction d_k: h_0 = A
+    on the satellite's face, h_n = D the tip. Deployed: all panels flat, h_k = A + k a e_x.
+
+    ``stowed`` = "zigzag": all panels in one Z-stack from A, d_k = (+-cos(theta_0/2), 0,
+    sin(theta_0/2)) (+ for even k), so the tip starts on the hinge line (s0 = 0).
+    "face_desc": panel 1 stowed flat against the satellite face, hanging down from A
+    (d_0 = -e_z, the fold at P = h_1 at 90 deg), panels 2-n Z-folded descending from P,
+    d_k = (+-cos(theta_0/2), 0, -sin(theta_0/2)) (+ for odd k), panel 2 on top; the tip
+    then starts one stowed panel out, x_D(0) - x_A = a cos(theta_0/2): Eq. (55)'s
+    s0 = 0.25 L^P cos(theta_0/2) for four panels. Put ``hinge_x`` = face + h/2 so that
+    panel 1's mid-surface lies h/2 off the face."""
 
     length: float = 5.0          # L^P (m), all panels deployed
     width: float = 1.0           # W^P (m)
@@ -73,6 +86,7 @@ class FoldedArray:
     theta0: float = np.deg2rad(2.0)
     hinge_x: float = 1.0         # satellite face (2 m cube centred at the origin)
     hinge_z: float = 0.0
+    stowed: str = "zigzag"       # one of STOWED
 
     def __post_init__(self) -> None:
         for name in ("length", "width", "theta0"):
@@ -82,6 +96,9 @@ class FoldedArray:
         if int(self.n_panels) != self.n_panels or self.n_panels < 2:
             raise ValueError(f"{type(self).__name__}.n_panels must be an integer >= 2, got "
                              f"{self.n_panels!r}")
+        if self.stowed not in STOWED:
+            raise ValueError(f"{type(self).__name__}.stowed must be one of {STOWED}, got "
+                             f"{self.stowed!r}")
 
     @property
     def panel_length(self) -> float:
@@ -90,6 +107,10 @@ class FoldedArray:
     def direction(self, k: int) -> np.ndarray:
         """Stowed direction d_k of panel k's material x axis."""
         c, s = np.cos(0.5 * self.theta0), np.sin(0.5 * self.theta0)
+        if self.stowed == "face_desc":
+            if k == 0:
+                return np.array([0.0, 0.0, -1.0])
+            return np.array([c if k % 2 == 1 else -c, 0.0, -s])
         return np.array([c if k % 2 == 0 else -c, 0.0, s])
 
     def stowed_hinge(self, k: int) -> np.ndarray:

@@ -130,3 +130,51 @@ def test_scene_geometry(tmp_path):
     assert {c.type for c in m.cells} == {"hexahedron", "quad"}
     ids = np.concatenate(m.cell_data["part"])
     assert np.bincount(ids).tolist() == [1, 8, 8, 8, 8]
+
+
+@pytest.mark.serial
+def test_zigzag_geometry_is_its_closed_form():
+    """The default stowed geometry: h_k = A + a sum_j d_j with d_j = (+-c, 0, s), exactly."""
+    theta0, a = np.deg2rad(2.0), 1.25
+    geo = meshes.FoldedArray(length=5.0, theta0=theta0)
+    c, s = np.cos(0.5 * theta0), np.sin(0.5 * theta0)
+    assert geo.stowed == "zigzag"
+    for k in range(4):
+        assert np.array_equal(geo.direction(k), [c if k % 2 == 0 else -c, 0.0, s])
+    A = np.array([1.0, 0.0, 0.0])
+    for k, h in enumerate([A, A + a * np.array([c, 0, s]), A + a * np.array([0, 0, 2 * s]),
+                           A + a * np.array([c, 0, 3 * s]), A + a * np.array([0, 0, 4 * s])]):
+        assert geo.stowed_hinge(k) == pytest.approx(h, abs=1e-15)
+    assert abs(geo.s0) < 1e-15
+
+
+@pytest.mark.serial
+def test_face_desc_geometry():
+    """Panel 1 flat on the satellite face below A, panels 2-4 a zig-zag descending from P:
+    s0 = a cos(theta0/2) (Eq. 55), every panel a rigid motion of its flat mesh."""
+    theta0, h = np.deg2rad(2.0), 0.01
+    geo = meshes.FoldedArray(length=5.0, width=1.0, theta0=theta0, stowed="face_desc",
+                             hinge_x=1.0 + 0.5 * h)
+    a, n = geo.panel_length, geo.n_panels
+    assert geo.s0 == pytest.approx(a * np.cos(0.5 * theta0), abs=1e-14)
+    flat = meshes.rectangle(a, 1.0, 4, 2)
+    parts = meshes.deployment(geo, nx=4, ny=2)[1:]
+    for k, p in enumerate(parts):
+        # rigid motion: every distance between mesh points as in the flat mesh
+        dist = np.linalg.norm(p.points[:, None] - p.points[None], axis=-1)
+        flat_dist = np.linalg.norm(flat.points[:, None, :2] - flat.points[None, :, :2], axis=-1)
+        assert dist == pytest.approx(flat_dist, abs=1e-14), k
+        assert np.linalg.norm(geo.stowed_hinge(k + 1) - geo.stowed_hinge(k)) == \
+            pytest.approx(a, abs=1e-14)                               # edge along x: a
+        assert np.ptp(p.points[:, 1]) == pytest.approx(1.0, abs=1e-14)   # width along y
+    for k in range(n - 1):                      # adjacent panels share their hinge line
+        far = parts[k].points[np.isclose(flat.points[:, 0], a)]
+        near = parts[k + 1].points[np.isclose(flat.points[:, 0], 0.0)]
+        assert far == pytest.approx(near, abs=1e-14), k
+    assert np.all(parts[0].points[:, 0] == geo.hinge_x)     # panel 1 in the plane x = hinge_x
+    assert parts[0].points[:, 2].max() == 0.0 and parts[0].points[:, 2].min() == -a
+    z = [geo.stowed_hinge(k)[2] for k in range(1, n + 1)]
+    assert np.all(np.diff(z) < 0)               # the stack descends from P, panel 2 on top
+    with pytest.raises(ValueError, match="stowed must be one of") as err:
+        meshes.FoldedArray(stowed="face")
+    assert "\n" not in str(err.value)
