@@ -5,20 +5,21 @@ panels of a = L^P / 4 = 1.25 m x W^P = 1 m, each its own Plate mesh (material x 
 panel, y across), chained by hinges along their y edges; panel 1 is hinged to the
 satellite (a 2 m cube, fixed: its motion is controlled) on the face x = 1 m.
 
-Stowed configuration (Fig. 20b): a zig-zag in the x-z plane with the angle theta_0
-between adjacent panels: panel k (k = 0, 1, ...) runs from hinge point h_k in the direction
-d_k = (+-cos(theta_0/2), 0, sin(theta_0/2)) (+ for even k), so every panel is a rigid
-rotation of its flat mesh and the map is linear (exact in the bicubic space). The hinge
-points h_0 = A (satellite), h_1 ... h_4 = D (the tip) alternate between the satellite's
-hinge line and one panel length out. Deployed: all panels flat, h_k = A + k a e_x.
+Stowed configuration (Fig. 20b, ``meshes.FoldedArray.stowed``): "zigzag", a zig-zag in the
+x-z plane with the angle theta_0 between adjacent panels: panel k (k = 0, 1, ...) runs from
+hinge point h_k in the direction d_k = (+-cos(theta_0/2), 0, sin(theta_0/2)) (+ for even k);
+the hinge points h_0 = A (satellite), h_1 ... h_4 = D (the tip) alternate between the
+satellite's hinge line and one panel length out. "face_desc": panel 1 flat against the
+satellite face hanging down from A, panels 2-4 the zig-zag descending from P = h_1. Either
+way every panel is a rigid rotation of its flat mesh and the map is linear (exact in the
+bicubic space). Deployed: all panels flat, h_k = A + k a e_x.
 
 Guide wires (the paper's points B and D): B = h_2 (panels 2|3) and D = h_4 (the tip), at
 mid-width, each on the straight line from its stowed to its deployed position. D is driven
 along x by d(t) of Eq. (55) (x_D = x_A + d(t), so d(t_3) = L^P is the deployed tip), B
 moves freely along its wire: the panel pairs (1, 2) and (3, 4) unfold in turn, as in the
-paper. With four equal panels hinged at the satellite the tip starts on the hinge line, so
-s_0 = x_D(0) - x_A = 0 here, not the paper's 0.25 L^P cos(theta_0/2) (that is the stowed
-x-distance of h_1 / h_3; see docs/deployment.md).
+paper. The drive starts at s_0 = x_D(0) - x_A of the geometry: 0 for "zigzag" (the tip on
+the hinge line), the paper's 0.25 L^P cos(theta_0/2) for "face_desc" (docs/deployment.md).
 """
 from __future__ import annotations
 
@@ -108,8 +109,10 @@ class Deployment:
 
 
 def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
-             law: ContactLaw | None, band: float, points_per_axis: int = 3) -> Contact:
-    """The Sec. 7.2 contact term: panel k+1 (slave) on panel k, panels 1-2 on the satellite."""
+             law: ContactLaw | None, band: float, points_per_axis: int = 3,
+             strs: bool = True) -> Contact:
+    """The Sec. 7.2 contact term: panel k+1 (slave) on panel k (STS) and, with ``strs``,
+    panels 1-2 on the satellite (STRS)."""
     law = law or ContactLaw(eps_n=1e5, eps_t=1e5, mu_s=0.3, mu_d=0.3)
     a = geo.panel_length
     # near a shared hinge the stowed faces are closer than the thickness (gap s sin(theta0) <
@@ -125,7 +128,8 @@ def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
         pairs.append(ContactPair(panels[k + 1].name, panels[k].name, law, side=side,
                                  exclude=lambda X: X[:, 0] < band))
     surface = RigidSurface.box(sat_term, half_sizes=(1.0, 1.0, 1.0))
-    pairs += [ContactPair(p.name, surface.name, law) for p in panels[:2]]
+    if strs:
+        pairs += [ContactPair(p.name, surface.name, law) for p in panels[:2]]
     return Contact([*panels, surface], pairs, points_per_axis=points_per_axis)
 
 
@@ -161,11 +165,11 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
                law=None, drive_times: tuple[float, float, float] | None = None,
                hinge_band: float | None = None, contact_points: int = 3,
                variant: str = "galerkin", theta: float = 0.5,
-               prefix: str = "rftc_") -> Deployment:
+               prefix: str = "rftc_", strs: bool = True) -> Deployment:
     """Build the Sec. 7.2 scene. ``model``: rftc | rfct | rfc (rfc: no temperatures).
 
-    ``contact``: STS between adjacent panels and STRS of panels 1-2 against the satellite
-    (a 2 m box), with ``law`` (default: eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3),
+    ``contact``: STS between adjacent panels and (``strs``) STRS of panels 1-2 against the
+    satellite (a 2 m box), with ``law`` (default: eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3),
     ``contact_points``^2 slave points per cell, and the band of width ``hinge_band`` (m,
     default 1.5 h / sin(theta_0)) along each hinge left out. ``drive_times``: (t1, t2, t3)
     of Eq. (55) instead of those of ``drive_name``. ``variant``, ``theta``: the heat model's
@@ -202,8 +206,8 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
         scene.add(c)
     # contact between the panels and with the satellite (Sec. 3)
     band = 1.5 * material.thickness / np.sin(geo.theta0) if hinge_band is None else hinge_band
-    contact_term = scene.add(_contact(geo, panels, sat_term, law, band, contact_points)) \
-        if contact else None
+    contact_term = scene.add(_contact(geo, panels, sat_term, law, band, contact_points,
+                                      strs)) if contact else None
     # the satellite's shadow on the panels (c_s of Eq. 36)
     shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))])) \
         if thermal_on and shadowing else None
@@ -215,15 +219,17 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
                             wires, drv, contact_term)
     switches = {"model": model, "contact": "on" if contact else "off",
                 "thermal": "on" if thermal_on else "off", "drive": drive_name,
-                "drive_times": times, "s0": geo.s0, "theta0_deg": np.rad2deg(geo.theta0),
-                "panels": geo.n_panels, "panel_length": geo.panel_length, "width": geo.width,
+                "drive_times": times, "stowed": geo.stowed, "s0": geo.s0,
+                "theta0_deg": np.rad2deg(geo.theta0), "panels": geo.n_panels,
+                "panel_length": geo.panel_length, "width": geo.width,
                 "nx": nx, "ny": ny, "rho_inf": rho_inf, "shadowing": shadow is not None,
                 "sun_direction": None if sun is None else sun.direction,
                 "heat_variant": variant, "theta": theta}
     if contact_term is not None:
         cl = contact_term.pairs[0].law
-        switches.update({"eps_n": cl.eps_n, "eps_t": cl.eps_t, "mu_s": cl.mu_s, "mu_d": cl.mu_d,
-                         "contact_points": contact_points, "hinge_band": band})
+        switches.update({"strs": "on" if strs else "off", "eps_n": cl.eps_n, "eps_t": cl.eps_t,
+                         "mu_s": cl.mu_s, "mu_d": cl.mu_d, "contact_points": contact_points,
+                         "hinge_band": band})
     return Deployment(geo, panels, thermals, sat, scene.terms(), hinges, wires, drv, sim,
                       sim.system.size, names, sample, shadow, switches, contact_term)
 
@@ -234,7 +240,7 @@ def _probes(geo: ArrayGeometry, panels: list[Plate], alphas: list, thermals: lis
     """(probe names, sampler) of Sec. 7.2: P = h_1, B = h_2, Q = h_3, D = h_4 (the tip) at
     mid-width (position, displacement from the deployed place, velocity, T1), the drive and
     its error, the constraint residuals, and with contact the panel-panel (STS) and
-    panel-satellite (STRS) totals of the accepted state."""
+    panel-satellite (STRS, if it has pairs) totals of the accepted state."""
     n, a, mid = geo.n_panels, geo.panel_length, 0.5 * geo.width
     kB = n // 2
     pts = {"P": 0, "B": 1, "Q": 2, "D": n - 1} if n == 4 else {"P": 0, "B": kB - 1, "D": n - 1}
@@ -250,6 +256,7 @@ def _probes(geo: ArrayGeometry, panels: list[Plate], alphas: list, thermals: lis
         sts = [isinstance(contact.bodies[p.master], Plate) for p in contact.pairs]
         groups = {"sts": [p.label for p, s in zip(contact.pairs, sts) if s],
                   "strs": [p.label for p, s in zip(contact.pairs, sts) if not s]}
+        groups = {g: labels for g, labels in groups.items() if labels}  # no STRS: no strs.*
     names = [f"{name}.{c}" for name in pts
              for c in ("x", "z", "u", "v", "w", "vx", *(("T1",) if thermals else ()))]
     names += ["drive.d", "drive.error", "hinge.residual", "wire.residual"]

@@ -1,12 +1,16 @@
-"""Deployment scene (Sec. 7.2): drive of Eq. (55), geometry, and the script's contract."""
+"""Deployment scene (Sec. 7.2): drive of Eq. (55), geometry, the contact pairs, and the
+script's contract."""
 import json
 
 import meshio
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 from conftest import run_script
-from rftc_fem.deployment import DRIVES, ArrayGeometry, drive
+from forms.plate import PlateMaterial
+from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment, drive
+from rftc_fem.plate import Plate
 
 
 @pytest.mark.parametrize("name", list(DRIVES))
@@ -106,3 +110,20 @@ def _check_contact(out):
         assert np.all(np.isfinite(pressure[panel == k])), k
     assert (out / "contact.png").stat().st_size > 1000
     assert (out / "picture_t0.5.png").stat().st_size > 5000  # Fig. 21-like view
+
+
+def test_without_strs_only_panel_pairs_and_no_strs_probes():
+    """``strs=False``: the contact term has the STS pairs (panel k+1 on panel k) only, and
+    the probes have no strs.* columns; built once, sampled at t = 0."""
+    mat = PlateMaterial(E=1.93e9, nu=0.3, rho=36.8, thickness=0.01)
+    scene = deployment(MPI.COMM_WORLD, mat, model="rfc", nx=2, ny=2, contact=True, strs=False)
+    pairs = scene.contact.pairs
+    assert [(p.slave, p.master) for p in pairs] == [
+        (f"panel{k + 2}", f"panel{k + 1}") for k in range(3)]
+    assert all(isinstance(scene.contact.bodies[p.master], Plate) for p in pairs)
+    assert not any(n.startswith("strs.") for n in scene.probe_names)
+    assert {f"sts.{c}" for c in ("force", "penetration", "active", "slipping")} \
+        <= set(scene.probe_names)
+    row = scene.sample()
+    if MPI.COMM_WORLD.rank == 0:
+        assert list(row) == scene.probe_names
