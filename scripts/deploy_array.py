@@ -21,6 +21,8 @@
 # python scripts/deploy_array.py                 # basic drive, thermal on, contact on, 200 s
 # python scripts/deploy_array.py --contact off   # panels pass through each other (Fig. 24)
 # python scripts/deploy_array.py --thermal off --drive slow
+# python scripts/deploy_array.py --stowed face_desc  # panel 1 on the satellite face (s0 > 0)
+# python scripts/deploy_array.py --strs off      # panel-panel contact only
 # mpirun -n 2 python scripts/deploy_array.py --quick
 # ```
 #
@@ -28,7 +30,7 @@
 # Probes: P = h_1, B = h_2, Q = h_3, D = tip (mid-width): x, z, u, v, w (r minus the deployed
 # position), vx, T1; drive.d, drive.error (x_D - x_A - d), hinge.residual, wire.residual;
 # with contact, sts.* / strs.* (total normal force, deepest penetration, active and slipping
-# points).
+# points; no strs.* with --strs off).
 # fields.xdmf: the four panels on one mesh (cell array plate = k on panel k), displacement
 # from the stowed configuration, von Mises top/bottom, T0, T1, c_s, contact_pressure (DG0,
 # slave panels); pictures of the configuration at t = 30, 60, 90, 120, 200 s (Fig. 21).
@@ -45,10 +47,11 @@ from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment
 from rftc_fem.pictures import PlateSampler, render
 from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
 from forms.contact import ContactLaw
+from meshes import STOWED
 from rftc_fem.thermal import Sun
 
 
-def plots(thermal: bool, drive: str, contact: bool) -> list[Plot]:
+def plots(thermal: bool, drive: str, contact: bool, strs: bool) -> list[Plot]:
     out = []
     if thermal:
         out.append(Plot("fig22_temperature_gradients.png", ["P.T1", "B.T1", "Q.T1"],
@@ -62,7 +65,13 @@ def plots(thermal: bool, drive: str, contact: bool) -> list[Plot]:
                  ["x_P (m)", "v_x at P (m/s)"]),
             Plot("constraints.png", ["hinge.residual", "wire.residual", "drive.error"],
                  "Constraint residuals", ["hinges max|Phi|", "wires max|Phi|", "x_D - d (m)"])]
-    if contact:
+    if contact and not strs:
+        out.append(Plot("contact.png", ["sts.force", "sts.penetration", "sts.active",
+                                        "sts.slipping"],
+                        "Contact: panel-panel (STS) only",
+                        ["STS |F_N| (N)", "STS penetration (m)", "STS active points",
+                         "STS slipping points"]))
+    elif contact:
         out.append(Plot("contact.png", ["sts.force", "strs.force", "sts.penetration",
                                         "strs.penetration", "sts.active", "sts.slipping"],
                         "Contact: panel-panel (STS) and panel-satellite (STRS)",
@@ -77,8 +86,11 @@ def main(args: argparse.Namespace) -> dict:
     thermal = args.thermal == "on"
     model = args.model if thermal else "rfc"
     sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
+    # face_desc: panel 1's mid-surface h/2 off the satellite face x = 1 m
+    face_gap = 0.5 * args.thickness if args.stowed == "face_desc" else 0.0
     geo = ArrayGeometry(length=args.length, width=args.width, n_panels=4,
-                        theta0=np.deg2rad(args.theta0))
+                        theta0=np.deg2rad(args.theta0), stowed=args.stowed,
+                        hinge_x=1.0 + face_gap)
     law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
                      mu_d=args.mu_s if args.mu_d is None else args.mu_d)
     scene = deployment(comm, plate_mat, heat_mat, model=model, sun=sun, geometry=geo,
@@ -88,7 +100,8 @@ def main(args: argparse.Namespace) -> dict:
                        drive_times=tuple(args.drive_times) if args.drive_times else None,
                        hinge_band=args.hinge_band, contact_points=args.contact_points,
                        variant=args.heat_variant, theta=args.theta,
-                       satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia))
+                       satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia),
+                       strs=args.strs == "on")
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):
         scalars[p.name].update(th.quantities())
@@ -121,7 +134,7 @@ def main(args: argparse.Namespace) -> dict:
                          plates=scene.panels,
                          scalars=scalars,
                          plots=plots(scene.thermals != [] and thermal, args.drive,
-                                     scene.contact is not None),
+                                     scene.contact is not None, args.strs == "on"),
                          switches=scene.switches, picture_times=args.pictures or (),
                          picture=picture)
     run = run_scene("deploy_array", scene.simulation, output, Path(args.out),
@@ -142,9 +155,14 @@ def from_command_line() -> dict:
                                                high_open=True),
                    default=2.0, help="stowed angle between panels (deg)")
     p.add_argument("--drive", choices=tuple(DRIVES), default="basic", help="Eq. (55) variant")
+    p.add_argument("--stowed", choices=STOWED, default="zigzag",
+                   help="stowed geometry: all panels zig-zagged from the satellite (s0 = 0), or "
+                        "panel 1 flat on its face and panels 2-4 below (s0 = a cos(theta0/2))")
     p.add_argument("--thermal", choices=("on", "off"), default="on")
     p.add_argument("--contact", choices=("on", "off"), default="on",
                    help="STS contact between adjacent panels, STRS panels 1-2 vs the satellite")
+    p.add_argument("--strs", choices=("on", "off"), default="on",
+                   help="with --contact on: the panel-satellite (STRS) pairs")
     p.add_argument("--drive-times", type=cli.positive, nargs=3, default=None,
                    metavar=("T1", "T2", "T3"),
                    help="t1 t2 t3 of Eq. (55) (s, t3 - t2 = t1), instead of --drive's")
