@@ -502,6 +502,15 @@ RUNS["s72_fast"] = Run("deploy_array", ("--drive", "fast"), cost=40)
 RUNS["s72_slow"] = Run("deploy_array", ("--drive", "slow"), cost=40)
 RUNS["s72_basic_dt"] = Run("deploy_array", ("--dt", "0.025"), ("--dt", "0.05"), cost=80)
 RUNS["s72_basic_nx8"] = Run("deploy_array", ("--nx", "8"), ("--nx", "4"), cost=80)
+# the contact study of Sec. 7.2.1 over the first 60 s: STS only, and the paper's s0 read
+# literally (panel 1 stowed against the satellite face, docs/deployment.md)
+T72_STUDY = ("--t-end", "60")
+RUNS["s72_sts_only"] = Run("deploy_array", ("--strs", "off", *T72_STUDY), ("--t-end", "1"),
+                           cost=12)
+RUNS["s72_face_desc"] = Run("deploy_array", ("--stowed", "face_desc", *T72_STUDY),
+                            ("--t-end", "1"), cost=14)
+RUNS["s72_face_desc_sts_only"] = Run("deploy_array", ("--stowed", "face_desc", "--strs", "off",
+                                                      *T72_STUDY), ("--t-end", "1"), cost=10)
 REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 numbers
 FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
                       pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
@@ -528,28 +537,34 @@ FIGURES.append(Figure("fig28_drives", "Fig. 28: x and v_x of P, three drive spee
                         Curve("s72_slow", "P.vx", "slow", ":"))))))
 
 
-def _shadow_exit(h: "Histories") -> Outcome:
-    t, T1 = h.xy("s72_basic", "P.T1")
-    level = 0.01 * float(np.max(np.abs(T1))) if len(T1) else float("nan")
-    tp = first_time(t, np.abs(T1), level)
-    tp = spread(tp, [first_time(*h.xy(r, "P.T1"), level) for r in REFINED_72 if r in h])
-    expect = 50.0
-    ok = np.isfinite(tp.value) and abs(tp.value - expect) <= max(0.2 * expect, 2 * tp.error)
-    return Outcome(f"T1_P first exceeds 1 % of its peak at t = {tp} s", verdict(ok))
+def _shadow_exit(run: str, refined: tuple[str, ...] = ()):
+    def evaluate(h: "Histories") -> Outcome:
+        t, T1 = h.xy(run, "P.T1")
+        level = 0.01 * float(np.max(np.abs(T1))) if len(T1) else float("nan")
+        tp = first_time(t, np.abs(T1), level)
+        tp = spread(tp, [first_time(*h.xy(r, "P.T1"), level) for r in refined if r in h])
+        expect = 50.0
+        ok = np.isfinite(tp.value) and abs(tp.value - expect) <= max(0.2 * expect, 2 * tp.error)
+        return Outcome(f"T1_P first exceeds 1 % of its peak at t = {tp} s", verdict(ok))
+    return evaluate
 
 
 CLAIMS.append(Claim(
     "7.2-a", "Sec. 7.2, Fig. 22", "for t < 50 s, the temperature gradient at point P has a zero "
     "value: P is in the shadow region", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
-    _shadow_exit,
+    _shadow_exit("s72_basic", REFINED_72),
     reason="not explained. Panels 1-2 and 3-4 start as V's whose bases A-B and B-D are only "
-           "2a sin(theta0/2) = 4.4 cm long, so a few cm of drive folds them down (P at "
-           "z = -1.0 m by t = 8 s) and T1_P leaves zero at 22.3 s; why P is lit then and not at "
-           "50 s is not found. "
-           "The paper's s0 read literally (`deploy_array.py --stowed face_desc`: panel 1 "
-           "stowed against the satellite face, D starting at s0 = a cos(theta0/2)) lights P "
-           "even sooner, at 1.9 s (60 s runs, docs/deployment.md), so the stowed geometry is "
-           "not the cause"))
+           "2a sin(theta0/2) = 4.4 cm long, so the first centimetres of drive fold them down "
+           "and P is lit long before 50 s; why the paper's P stays dark until 50 s is not "
+           "found. The paper's s0 read literally does not explain it: row 7.2-a-s0 lights P "
+           "sooner still"))
+CLAIMS.append(Claim(
+    "7.2-a-s0", "Sec. 7.2, Fig. 22, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
+    "stowed against the satellite face so that D starts at s0 = 0.25 L^P cos(theta0/2); "
+    "`--stowed face_desc`, 60 s)", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
+    _shadow_exit("s72_face_desc"),
+    reason="panel 1 stowed upright against the face catches the sun at a glancing angle as "
+           "soon as it tilts"))
 
 
 def _heating_rates(h: "Histories") -> Outcome:
@@ -631,13 +646,30 @@ CLAIMS.append(Claim(
     "panels is relatively balanced", "largest von Mises stress (either face) of each panel "
     "in fields.xdmf at the output time nearest to 30, 60, 90, 120, 200 s: (1, 2) > (3, 4), then "
     "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses,
-    reason="panels 1-2 do carry more stress than 3-4 at 30 and 60 s here, but not because of "
-           "contact: the panel-panel contact is active only from 5.7 to 12.7 s (at most 2 "
-           "points, 0.38 N) and nothing touches at 30 or 60 s (60 s run of "
-           "`deploy_array.py --t-end 60`). The later ranking (3-4 above 1-2 at 90 and 120 s) is "
-           "not investigated. With the paper's s0 read literally (`--stowed face_desc`) panel "
-           "3 is the most stressed at 60 s, so that geometry does not give the paper's order "
-           "either"))
+    reason="at 30 and 60 s the ranking is not caused by contact here: row 7.2-d-contact "
+           "measures when any contact is active. The later ranking (3-4 above 1-2 at 90 and "
+           "120 s) is not investigated"))
+
+
+def _contact_window(run: str):
+    def evaluate(h: "Histories") -> Outcome:
+        d = h[run]
+        active = (d["sts.active"] > 0) | (d["strs.active"] > 0 if "strs.active" in d else False)
+        if not active.any():
+            return Outcome("no contact point is ever active", verdict(False))
+        t = d["t"][active]
+        at = [bool(np.interp(tp, d["t"], active.astype(float)) > 0) for tp in (30.0, 60.0)]
+        return Outcome(f"contact active from {t[0]:.3g} s to {t[-1]:.3g} s; at 30 s: {at[0]}, "
+                       f"at 60 s: {at[1]}", verdict(at[0] and at[1]))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "7.2-d-contact", "Sec. 7.2, Fig. 21", "(the stresses of panels 1 and 2 at 30 s and 60 s "
+    "are due to contact)", "times at which any contact point (STS or STRS) is active; "
+    "contact at both 30 s and 60 s", _contact_window("s72_basic"),
+    reason="contact is active only in the window measured here, so it cannot cause the "
+           "stresses at 30 and 60 s"))
 
 
 def _both_elements(h: "Histories") -> Outcome:
@@ -654,12 +686,39 @@ CLAIMS.append(Claim(
     reason="in this stowed geometry STRS cannot engage: A, B and D start on the satellite "
            "face, panels 1-2 fold down into the triangle A-P-B at once, STS keeps it from "
            "inverting, so every point stays at x >= x_A while x_B >= x_A, and B moves "
-           "outward in every step (dx_B/dt >= 0 in all 1556 steps of 0-60 s). A run without "
-           "the STRS pairs (`deploy_array.py --t-end 60 --strs off`) equals the default run "
-           "to 4.6e-10 m. With the paper's s0 read literally (`--stowed face_desc`, panel 1 "
-           "against the satellite face) STRS engages (t = 21.5-21.6 s, 60 points, 3.9 N) and "
-           "without it panel 1 goes 0.41 m into the satellite (min x_P = 0.592 m), but then "
-           "no STS pair is ever active: each geometry needs only one of the two elements"))
+           "outward. Row 7.2.1-c-sts shows the run without STRS; row 7.2.1-c-s0 the paper's "
+           "s0 read literally, where STRS is needed and STS is not"))
+
+
+def _strs_needed(both: str, sts_only: str):
+    """The paper: without STRS the panels go into the satellite. From the run with STS only:
+    min x of B and P (< 0.99 m: needed) and how far it departs from the run with both."""
+    def evaluate(h: "Histories") -> Outcome:
+        a, b = h[both], h[sts_only]
+        n = int(np.searchsorted(a["t"], b["t"][-1], side="right"))
+        dx = max(float(np.max(np.abs(np.interp(a["t"][:n], b["t"], b[c]) - a[c][:n])))
+                 for c in ("P.x", "B.x"))
+        mins = [float(np.min(b[c])) for c in ("B.x", "P.x")]
+        sts = float(np.max(a["sts.force"]))
+        return Outcome(f"STS only: min x_B {mins[0]:.4g} m, min x_P {mins[1]:.4g} m; largest "
+                       f"change of x_P, x_B from the run with both over 0-{b['t'][-1]:.3g} s: "
+                       f"{dx:.2g} m; peak STS force with both {sts:.3g} N",
+                       verdict(min(mins) < 0.99 and sts > 0))
+    return evaluate
+
+
+CLAIMS.append(Claim(
+    "7.2.1-c-sts", "Sec. 7.2.1, Fig. 23", "(the same: without the STRS elements the panels "
+    "penetrate the satellite)", "the run with STS only (`--strs off`, 60 s) against the "
+    "default: min x_B, x_P < 0.99 m without STRS, and STS active with both",
+    _strs_needed("s72_basic", "s72_sts_only"),
+    reason="see 7.2.1-c: in the zig-zag stack nothing approaches the satellite"))
+CLAIMS.append(Claim(
+    "7.2.1-c-s0", "Sec. 7.2.1, Fig. 23, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
+    "stowed against the satellite face; `--stowed face_desc`, 60 s)", "as 7.2.1-c-sts, on the "
+    "face_desc runs", _strs_needed("s72_face_desc", "s72_face_desc_sts_only"),
+    reason="with panel 1 against the face, B swinging back pushes it into the satellite "
+           "without STRS; the panel-panel contact is then never active"))
 
 
 def _converge_after_contact(h: "Histories") -> Outcome:
