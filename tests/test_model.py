@@ -1,5 +1,7 @@
 """The scene model (rftc_fem/model.py): each part added once, its roles found from what it
 implements, the Simulation equal to one assembled by hand."""
+import json
+
 import numpy as np
 import pytest
 from mpi4py import MPI
@@ -10,6 +12,8 @@ from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.model import Model
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.probes import PlateProbes
+from rftc_fem.runner import SceneOutput, Stepping, run_scene
 from rftc_fem.simulation import Simulation
 from rftc_fem.spacecraft import hub_and_array
 
@@ -87,6 +91,20 @@ def test_step_limiter_part_limits_the_step():
     st = scene.finalize().run(0.0, 0.1, 0.1)
     assert st.limited_steps == 1 and st.steps == 2
     assert part.calls["restore"] == 1 and part.calls["update"] == 2
+
+
+def test_summary_counts_limited_steps(tmp_path):
+    """summary.json splits the rejected steps: the one redone at the part's step limit."""
+    scene = Model(AlphaParameters(0.8))
+    plate = clamped_plate(scene)
+    scene.add(Recorder(limit=0.05))
+    probes = PlateProbes(plate.mesh, {"P": (1.0, 0.1)}, {"w": plate.r[2] - plate.R[2]})
+    run = run_scene("test/limited", scene.finalize(), SceneOutput(probes.names, probes.sample),
+                    tmp_path, Stepping(0.1, 0.1), plate.num_dofs, progress=False)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s == run.summary and s["status"] == "completed"
+    assert (s["steps"], s["rejected_steps"], s["limited_steps"], s["error_rejections"]) == \
+        (2, 1, 1, 0)
 
 
 def test_same_part_twice_is_refused():
