@@ -23,12 +23,16 @@ from dolfinx import fem
 
 from forms import heat as heat_forms
 from forms.heat import ThermalMaterial
+from forms.plate import normal
 
 from . import compat
+from .assembly import MonolithicSystem
 from .elements import cell_frame, hermite_interpolate
 from .integrators import AlphaParameters, ThetaMethod
 from .model import Model
+from .newton import NewtonSolver
 from .plate import Plate, material_constants
+from .simulation import Simulation
 
 log = logging.getLogger(__name__)
 
@@ -179,7 +183,6 @@ class ThermalPlate:
     def view_factors(self, r):
         """(xi^+, xi^-): from the deformed normal of r (RFTC) or from alpha_0 (RFCT)."""
         if self.model == "rftc":
-            from forms.plate import normal
             c_top, c_bot = heat_forms.cos_incidence(normal(r), self.sun_direction)
             return heat_forms.view_factor(c_top), heat_forms.view_factor(c_bot)
         return self._constant_view
@@ -283,9 +286,6 @@ def staggered_simulation(plate: Plate, thermal: ThermalPlate, alpha, bcs, gravit
     """Per step: the heat equations with the configuration of the last step, then the
     plate's equations of motion with the new temperatures (Sec. 5 'traditional uncoupled
     method'; for comparison with the monolithic solve): a two-stage ``Simulation``."""
-    from .assembly import MonolithicSystem
-    from .newton import NewtonSolver
-    from .simulation import Simulation
     thermal._require()
     heat = MonolithicSystem([thermal.T], [thermal.residual(thermal.integrator.r_n)])
     mech = MonolithicSystem(
