@@ -31,7 +31,7 @@ paper-quick: setup
 	$(PY) scripts/paper.py --quick --out results/paper-quick
 
 bench: setup
-	$(PY) scripts/bench_plate.py
+	$(PY) scripts/bench/bench_plate.py
 
 clean:
 	rm -rf results .pytest_cache

@@ -51,7 +51,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @dataclass(frozen=True)
 class Run:
-    """One scene run: ``python scripts/<script>.py *args`` (+ ``--quick *quick``)."""
+    """One scene run: ``python scripts/<script>.py *args`` (+ ``--quick *quick``), ``script``
+    relative to scripts/."""
 
     script: str
     args: tuple[str, ...] = ()

@@ -14,8 +14,10 @@ SCRIPTS = ROOT / "scripts"
 
 
 def load_script(name: str):
-    """Import scripts/<name>.py as a module (scripts are documentation and library)."""
-    spec = importlib.util.spec_from_file_location(f"scripts_{name}", SCRIPTS / f"{name}.py")
+    """Import scripts/<name>.py as a module (scripts are documentation and library); ``name``
+    relative to scripts/, e.g. ``checks/verification``."""
+    spec = importlib.util.spec_from_file_location(f"scripts_{name.replace('/', '_')}",
+                                                  SCRIPTS / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # dataclasses look their module up while it executes
     spec.loader.exec_module(mod)
@@ -24,7 +26,8 @@ def load_script(name: str):
 
 def run_script(name: str, *args: str, ranks: int = 1, timeout: float = 900.0,
                check: bool = True) -> subprocess.CompletedProcess:
-    """Run scripts/<name>.py under ``python -m mpi4py`` (so one failing rank aborts all)."""
+    """Run scripts/<name>.py under ``python -m mpi4py`` (so one failing rank aborts all);
+    ``name`` as in ``load_script``."""
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-m", "mpi4py", str(SCRIPTS / f"{name}.py"), *args]
@@ -40,4 +43,4 @@ def run_script(name: str, *args: str, ranks: int = 1, timeout: float = 900.0,
 @pytest.fixture(scope="session")
 def verification():
     """The verification script as a module."""
-    return load_script("verification")
+    return load_script("checks/verification")

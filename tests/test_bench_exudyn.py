@@ -1,4 +1,4 @@
-"""scripts/bench_exudyn.py --quick (only where the optional package exudyn is installed)."""
+"""scripts/bench/bench_exudyn.py --quick (only where the optional package exudyn is installed)."""
 import csv
 
 import pytest
@@ -11,7 +11,7 @@ pytest.importorskip("exudyn", reason="optional: pip install -e .[bench]")
 @pytest.mark.slow
 @pytest.mark.serial
 def test_quick_run_writes_both_codes_for_every_case(tmp_path):
-    run_script("bench_exudyn", "--quick", "--no-jit", "--out", str(tmp_path))
+    run_script("bench/bench_exudyn", "--quick", "--no-jit", "--out", str(tmp_path))
     assert (tmp_path / "bench_exudyn.png").stat().st_size > 0
     with open(tmp_path / "bench_exudyn.csv") as f:
         rows = list(csv.DictReader(f))

@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,8 +25,9 @@ ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIR
 
 
 def run_script(name, *args, ranks=1, timeout=600.0, check=True):
-    """scripts/<name>.py as a user starts it: ``python`` (not ``-m mpi4py``, whose own abort
-    on a non-zero exit would add MPI's banner to the one line), under mpirun for ranks > 1."""
+    """scripts/<name>.py (``name`` relative to scripts/) as a user starts it: ``python``
+    (not ``-m mpi4py``, whose own abort on a non-zero exit would add MPI's banner to the one
+    line), under mpirun for ranks > 1."""
     cmd = [sys.executable, str(SCRIPTS / f"{name}.py"), *args]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks), *cmd]
@@ -80,9 +82,10 @@ def _refused(script, *args, out):
     ("deploy_array", ["--theta0", "200"], "'200'"),                 # degrees, as typed
     ("clamped_plate_thermal", ["--emissivity-top", "2"], "--emissivity-top"),
     ("cantilever_thermal", ["--ny", "1.5"], "--ny"),
-    ("verification", ["clamped-plate", "--h", "-0.01"], "--h"),
-    ("verification", ["clamped-plate", "--turns", "1"], "--turns"),  # not this case's
-    ("verification", ["cantilever-moment", "--turns", "0"], "--turns"),  # was ZeroDivisionError
+    ("checks/verification", ["clamped-plate", "--h", "-0.01"], "--h"),
+    ("checks/verification", ["clamped-plate", "--turns", "1"], "--turns"),  # not this case's
+    # was ZeroDivisionError:
+    ("checks/verification", ["cantilever-moment", "--turns", "0"], "--turns"),
 ])
 def test_bad_value_is_one_line_naming_the_option(tmp_path, script, args, expect):
     line = _refused(script, *args, out=tmp_path / "out")
@@ -98,17 +101,19 @@ def test_bad_value_is_one_line_naming_the_option(tmp_path, script, args, expect)
     (["--thick", "0.02"], "--thick"),                 # no abbreviations
 ])
 def test_unknown_argument_is_refused(tmp_path, args, expect):
-    line = _refused("heavy_cantilever", *args, out=tmp_path / "out")
+    line = _refused("checks/heavy_cantilever", *args, out=tmp_path / "out")
     assert expect in line, line
 
 
 # stability_matrix.py drives child processes with its own argparse (usage + error, exit 2)
-@pytest.mark.parametrize("script", sorted(p.stem for p in SCRIPTS.glob("*.py")
+@pytest.mark.parametrize("script", sorted(p.relative_to(SCRIPTS).with_suffix("").as_posix()
+                                          for p in SCRIPTS.glob("**/*.py")
                                           if p.stem != "stability_matrix"))
 def test_every_script_refuses_a_stray_word(tmp_path, script):
-    positional = {"verification": ["rigid-motion"], "bench_commits": ["c171333", "HEAD"]}
+    positional = {"checks/verification": ["rigid-motion"],
+                  "bench/bench_commits": ["c171333", "HEAD"]}
     line = _refused(script, *positional.get(script, []), "stray", out=tmp_path / "out")
-    assert line == f"{script}.py: error: unrecognized argument 'stray'"
+    assert line == f"{Path(script).name}.py: error: unrecognized argument 'stray'"
 
 
 def test_traceback_on_request(tmp_path):
@@ -167,7 +172,7 @@ def test_overwrite_never_clears_the_working_directory(tmp_path, monkeypatch):
 def test_out_that_is_a_file_is_refused(tmp_path):
     f = tmp_path / "a_file"
     f.write_text("mine")
-    proc = run_script("heavy_cantilever", "--out", str(f), check=False)
+    proc = run_script("checks/heavy_cantilever", "--out", str(f), check=False)
     assert proc.returncode == cli.EXIT_USAGE
     assert proc.stderr.strip().splitlines() == [
         f"heavy_cantilever.py: error: --out {f}: exists and is not a directory"]
@@ -179,22 +184,22 @@ def test_non_empty_out_needs_overwrite_and_must_be_a_run(tmp_path):
     out.mkdir()
     (out / "thesis.tex").write_text("precious")
     for extra in ([], ["--overwrite"]):
-        proc = run_script("heavy_cantilever", "--out", str(out), *extra, check=False)
+        proc = run_script("checks/heavy_cantilever", "--out", str(out), *extra, check=False)
         assert proc.returncode == cli.EXIT_USAGE, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert "--overwrite" in run_script("heavy_cantilever", "--out", str(out),
+    assert "--overwrite" in run_script("checks/heavy_cantilever", "--out", str(out),
                                        check=False).stderr
     assert (out / "thesis.tex").read_text() == "precious"
 
 
 def test_overwrite_clears_an_earlier_run(tmp_path):
     out = tmp_path / "run"
-    run_script("verification", "rigid-motion", "--out", str(out))
+    run_script("checks/verification", "rigid-motion", "--out", str(out))
     (out / "contact.png").write_text("stale plot of an earlier run")
     (out / "sub").mkdir()
-    proc = run_script("verification", "rigid-motion", "--out", str(out), check=False)
+    proc = run_script("checks/verification", "rigid-motion", "--out", str(out), check=False)
     assert proc.returncode == cli.EXIT_USAGE and (out / "contact.png").exists()
-    run_script("verification", "rigid-motion", "--out", str(out), "--overwrite")
+    run_script("checks/verification", "rigid-motion", "--out", str(out), "--overwrite")
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert _strict_json(out / "summary.json")["status"] == "completed"
 
@@ -203,10 +208,10 @@ def test_overwrite_clears_an_earlier_run(tmp_path):
 def test_check_passes_and_fails_against_the_closed_form(tmp_path):
     """clamped-plate 4 x 4: |w/w_TW - 1| = 3.6e-4 (Timoshenko's Table 35) is inside the
     default 1e-3 and outside 1e-5; the printed number is the summary's."""
-    ok = run_script("verification", "clamped-plate", "--nx", "4", "--ny", "4", "--check",
+    ok = run_script("checks/verification", "clamped-plate", "--nx", "4", "--ny", "4", "--check",
                     "--out", str(tmp_path / "a"))
     assert "check passed" in ok.stdout
-    proc = run_script("verification", "clamped-plate", "--nx", "4", "--ny", "4", "--check",
+    proc = run_script("checks/verification", "clamped-plate", "--nx", "4", "--ny", "4", "--check",
                       "--check-tol", "1e-5", "--out", str(tmp_path / "b"), check=False)
     assert proc.returncode == cli.EXIT_CHECK, proc.stderr
     s = _strict_json(tmp_path / "b" / "summary.json")
@@ -218,14 +223,14 @@ def test_check_passes_and_fails_against_the_closed_form(tmp_path):
 
 def test_failed_solve_exits_3(tmp_path):
     """No Newton iteration allowed: every load step and all its bisections fail."""
-    proc = run_script("verification", "clamped-plate", "--nx", "2", "--ny", "2", "--out",
+    proc = run_script("checks/verification", "clamped-plate", "--nx", "2", "--ny", "2", "--out",
                       str(tmp_path), "-rftc_snes_max_it", "0", check=False)
     assert proc.returncode == cli.EXIT_SOLVE, proc.stderr
     assert _strict_json(tmp_path / "summary.json")["status"].startswith("stopped: ")
 
 
 def test_unused_petsc_option_is_named_after_the_first_step(tmp_path):
-    proc = run_script("heavy_cantilever", "--quick", "--no-progress", "--out", str(tmp_path),
+    proc = run_script("checks/heavy_cantilever", "--quick", "--no-progress", "--out", str(tmp_path),
                       "-rftc_snes_maxit", "3", "-rftc_snes_max_it", "30", "-options_left",
                       "0", check=False)
     assert proc.returncode == cli.EXIT_USAGE, proc.stderr
@@ -238,8 +243,8 @@ def test_unused_petsc_option_is_named_after_the_first_step(tmp_path):
 def test_interrupt(tmp_path, sig, code):
     """A signal mid-run: exit 128 + signal, summary.json says "running" while running and
     "stopped: interrupted ..." after, and is strict JSON both times."""
-    cmd = [sys.executable, str(SCRIPTS / "heavy_cantilever.py"), "--quick", "--t-end", "400",
-           "--no-progress", "--out", str(tmp_path)]
+    cmd = [sys.executable, str(SCRIPTS / "checks" / "heavy_cantilever.py"), "--quick",
+           "--t-end", "400", "--no-progress", "--out", str(tmp_path)]
     proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
@@ -266,7 +271,7 @@ def test_out_is_a_file_under_mpirun(tmp_path):
     f = tmp_path / "a_file"
     f.write_text("mine")
     start = time.perf_counter()
-    proc = run_script("heavy_cantilever", "--out", str(f), ranks=2, check=False, timeout=120)
+    proc = run_script("checks/heavy_cantilever", "--out", str(f), ranks=2, check=False, timeout=120)
     assert proc.returncode != 0
     assert "not a directory" in proc.stderr
     assert time.perf_counter() - start < 60.0

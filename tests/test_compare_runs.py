@@ -1,11 +1,12 @@
-"""scripts/compare_runs.py: equal histories pass at tol 0, a perturbed one is found."""
+"""scripts/checks/compare_runs.py: equal histories pass at tol 0, a perturbed one is found."""
 import importlib.util
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("compare_runs", ROOT / "scripts" / "compare_runs.py")
+spec = importlib.util.spec_from_file_location("compare_runs",
+                                              ROOT / "scripts" / "checks" / "compare_runs.py")
 compare_runs = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(compare_runs)
 

@@ -255,8 +255,9 @@ def test_killed_run_keeps_every_written_time_and_prints_no_compiler_lines(tmp_pa
     empty JIT cache) at the default log level, and no gcc line reaches the console."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), XDG_CACHE_HOME=str(tmp_path / "cache"))
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "heavy_cantilever.py"),
-                             "--quick", "--t-end", "100", "--no-progress", "--out", str(out)],
+    script = ROOT / "scripts" / "checks" / "heavy_cantilever.py"
+    proc = subprocess.Popen([sys.executable, str(script), "--quick", "--t-end", "100",
+                             "--no-progress", "--out", str(out)],
                             cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     xdmf = out / "fields.xdmf"

@@ -38,12 +38,12 @@ def test_schedule_longest_first_balanced(paper):
 
 @pytest.mark.serial
 def test_unchanged_run_is_reused_changed_one_is_not(paper, tmp_path):
-    run = paper.Run("verification", ("clamped-plate", "--nx", "4", "--ny", "4"))
+    run = paper.Run("checks/verification", ("clamped-plate", "--nx", "4", "--ny", "4"))
     first = paper.execute("v", run, tmp_path, quick=False)
     assert first["status"] == "completed" and not first["reused"]
     again = paper.execute("v", run, tmp_path, quick=False)
     assert again["reused"]
-    changed = paper.Run("verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
+    changed = paper.Run("checks/verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
     third = paper.execute("v", changed, tmp_path, quick=False)
     assert not third["reused"] and third["status"] == "completed"
     s = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text())
@@ -52,11 +52,12 @@ def test_unchanged_run_is_reused_changed_one_is_not(paper, tmp_path):
 
 @pytest.mark.serial
 def test_report_only_names_runs_made_by_other_code(paper, tmp_path, monkeypatch):
-    run = paper.Run("verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
+    run = paper.Run("checks/verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
     made = paper.execute("v", run, tmp_path, quick=False)
     assert made["status"] == "completed"
     assert paper.existing("v", run, tmp_path, quick=False)["current"]
-    other = paper.Run("verification", ("clamped-plate", "--nx", "2", "--ny", "2", "--E", "2e11"))
+    other = paper.Run("checks/verification",
+                      ("clamped-plate", "--nx", "2", "--ny", "2", "--E", "2e11"))
     record = paper.existing("v", other, tmp_path, quick=False)     # same outputs, other key
     assert record["status"] == "completed" and not record["current"]
     monkeypatch.setitem(paper.RUNS, "v", other)

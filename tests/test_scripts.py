@@ -9,29 +9,29 @@ from conftest import run_script
 
 @pytest.mark.parametrize("case", ["clamped-plate", "simply-supported-plate", "rigid-motion"])
 def test_verification_cases_run(case, tmp_path):
-    run_script("verification", case, "--nx", "4", "--ny", "4", "--out", str(tmp_path))
+    run_script("checks/verification", case, "--nx", "4", "--ny", "4", "--out", str(tmp_path))
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["status"] == "completed"
     assert s["scene"] == f"verification/{case}"
 
 
 def test_unknown_case_is_refused(tmp_path):
-    proc = run_script("verification", "no-such-case", "--out", str(tmp_path), check=False)
+    proc = run_script("checks/verification", "no-such-case", "--out", str(tmp_path), check=False)
     assert proc.returncode != 0
     assert "invalid choice" in proc.stderr
 
 
 def test_bad_parameter_names_the_parameter(tmp_path):
-    proc = run_script("verification", "clamped-plate", "--h", "-0.01", "--out", str(tmp_path),
-                      check=False)
+    proc = run_script("checks/verification", "clamped-plate", "--h", "-0.01",
+                      "--out", str(tmp_path), check=False)
     assert proc.returncode == 2
     assert "argument --h: must be a finite number > 0, got '-0.01'" in proc.stderr
 
 
 @pytest.mark.mpi
 def test_clamped_plate_serial_and_two_ranks_agree(tmp_path):
-    run_script("verification", "clamped-plate", "--out", str(tmp_path / "s"))
-    run_script("verification", "clamped-plate", "--out", str(tmp_path / "p"), ranks=2)
+    run_script("checks/verification", "clamped-plate", "--out", str(tmp_path / "s"))
+    run_script("checks/verification", "clamped-plate", "--out", str(tmp_path / "p"), ranks=2)
     ws, wp = (json.loads((tmp_path / d / "summary.json").read_text())["result"]["w_center"]
               for d in ("s", "p"))
     assert abs(wp / ws - 1.0) < 1e-10
@@ -40,8 +40,8 @@ def test_clamped_plate_serial_and_two_ranks_agree(tmp_path):
 @pytest.mark.mpi
 def test_vibration_history_serial_and_two_ranks_agree(tmp_path):
     args = ["cantilever-vibration", "--quick", "--no-progress"]
-    run_script("verification", *args, "--out", str(tmp_path / "s"))
-    run_script("verification", *args, "--out", str(tmp_path / "p"), ranks=2)
+    run_script("checks/verification", *args, "--out", str(tmp_path / "s"))
+    run_script("checks/verification", *args, "--out", str(tmp_path / "p"), ranks=2)
     s, p = (np.genfromtxt(tmp_path / d / "probes.csv", delimiter=",", names=True)
             for d in ("s", "p"))
     assert len(s) == len(p) > 50
@@ -53,7 +53,8 @@ def test_vibration_history_serial_and_two_ranks_agree(tmp_path):
 
 @pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_heavy_cantilever_quick_writes_the_output_contract(tmp_path, ranks):
-    run_script("heavy_cantilever", "--quick", "--no-progress", "--out", str(tmp_path), ranks=ranks)
+    run_script("checks/heavy_cantilever", "--quick", "--no-progress", "--out", str(tmp_path),
+               ranks=ranks)
     s = json.loads((tmp_path / "summary.json").read_text())
     for key in ("scene", "status", "dofs", "steps", "rejected_steps", "newton_iterations",
                 "wall_time_s", "mpi_ranks"):

@@ -1,4 +1,4 @@
-"""Spin-up of a flexible beam on a prescribed hub (Simo & Vu-Quoc 1986), scripts/spin_up.py.
+"""Spin-up of a flexible beam on a prescribed hub (Simo & Vu-Quoc 1986), scripts/checks/spin_up.py.
 
 Benchmark: J.C. Simo, L. Vu-Quoc, "On the dynamics of flexible beams under large overall
 motions - the plane case: Part II", J. Appl. Mech. 53 (1986) 855-863 (L = 10 m, EI = 1.4e4,
@@ -26,7 +26,7 @@ def omega_dot(su, t: float) -> float:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    su = load_script("spin_up")
+    su = load_script("checks/spin_up")
     out = tmp_path_factory.mktemp("spin_up")
     summary = su.run(out, nx=10, dt=0.01, t_end=T_END, progress=False, write_every=200)
     d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
@@ -75,7 +75,7 @@ def test_spin_up_no_spurious_softening(runs):
 
 
 def test_spin_up_material_matches_beam_data():
-    su = load_script("spin_up")
+    su = load_script("checks/spin_up")
     m = su.strip_material(0.5)
     b = 0.5
     assert np.isclose(m.E * m.thickness**3 * b / 12.0, su.EI, rtol=1e-12)

@@ -1,4 +1,4 @@
-"""scripts/stability_matrix.py: its generalized-alpha prediction and two of its cases."""
+"""scripts/checks/stability_matrix.py: its generalized-alpha prediction and two of its cases."""
 import csv
 import importlib
 import sys
@@ -11,11 +11,12 @@ from conftest import SCRIPTS, run_script
 
 @pytest.fixture(scope="module")
 def sm():
-    sys.path.insert(0, str(SCRIPTS))  # a module in sys.modules (its dataclasses need it)
+    checks = str(SCRIPTS / "checks")
+    sys.path.insert(0, checks)  # a module in sys.modules (its dataclasses need it)
     try:
         return importlib.import_module("stability_matrix")
     finally:
-        sys.path.remove(str(SCRIPTS))
+        sys.path.remove(checks)
 
 
 def test_sdof_prediction_limits(sm):
@@ -32,7 +33,7 @@ def test_sdof_prediction_limits(sm):
 
 @pytest.mark.parametrize("case", ["diverging", "eclipse"])
 def test_case_passes(case, tmp_path):
-    run_script("stability_matrix", "--quick", "--only", case, "--out", str(tmp_path))
+    run_script("checks/stability_matrix", "--quick", "--only", case, "--out", str(tmp_path))
     with open(tmp_path / "matrix.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert [r["case"] for r in rows] == [case]

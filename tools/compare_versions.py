@@ -16,7 +16,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = {
-    "vibration": ["scripts/verification.py", "cantilever-vibration", "--quick", "--no-progress"],
+    "vibration": ["scripts/checks/verification.py", "cantilever-vibration", "--quick",
+                  "--no-progress"],
     "cantilever_thermal": ["scripts/cantilever_thermal.py", "--quick", "--no-progress"],
     "satellite": ["scripts/satellite_array.py", "--quick", "--no-progress"],
     "maneuver": ["scripts/maneuver.py", "--quick", "--no-progress", "--model", "rfc"],

@@ -11,8 +11,8 @@
 # the residual evaluations, contact and output add.
 #
 # ```
-# python scripts/bench_step_cost.py            # table + CSV in results/bench_step_cost
-# python scripts/bench_step_cost.py --quick    # shorter runs, the same table (< 5 min)
+# python scripts/bench/bench_step_cost.py            # table + CSV in results/bench_step_cost
+# python scripts/bench/bench_step_cost.py --quick    # shorter runs, the same table (< 5 min)
 # ```
 from __future__ import annotations
 
@@ -27,7 +27,8 @@ from mpi4py import MPI
 
 from rftc_fem import cli
 
-HERE = Path(__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[2]
+SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 PARTS = ("assemble_jacobian", "assemble_residual", "contact", "factorization", "back_solve",
          "shadow", "output")
 
@@ -48,9 +49,9 @@ SCENES = {
 
 def run_one(script: str, args: list[str], t_end: float, out: Path) -> dict:
     """Run a scene script serially; return its summary."""
-    env = dict(os.environ, PYTHONPATH=str(HERE.parent))
-    cmd = [sys.executable, str(HERE / script), *args, "--t-end", str(t_end), "--out", str(out),
-           "--no-progress", "--overwrite"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, str(SCENE_SCRIPTS / script), *args, "--t-end", str(t_end),
+           "--out", str(out), "--no-progress", "--overwrite"]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")

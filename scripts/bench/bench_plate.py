@@ -1,6 +1,6 @@
 # # Benchmark: the clamped square plate under uniform pressure (issue 2)
 #
-# The verification case of paper Sec. 2 (Eqs. 1-17; `scripts/verification.py`,
+# The verification case of paper Sec. 2 (Eqs. 1-17; `scripts/checks/verification.py`,
 # `plate_under_pressure`): a clamped a x a plate, pressure q, centre deflection
 # w = 0.00126532 q a^4 / D (Timoshenko & Woinowsky-Krieger, Table 35). On n x n meshes from
 # about 10^3 to 10^5 DOFs (BFS^3: 12 DOFs per vertex, 12 (n+1)^2) this script measures
@@ -16,11 +16,11 @@
 # deflection and its ratio to the closed form.
 #
 # ```
-# python scripts/bench_plate.py --quick                 # regression mode, < 2 min
-# python scripts/bench_plate.py                          # 10^3 .. 10^5 DOFs
-# python scripts/bench_plate.py --sizes 28 90 --ranks 1 --no-skfem \
+# python scripts/bench/bench_plate.py --quick                 # regression mode, < 2 min
+# python scripts/bench/bench_plate.py                          # 10^3 .. 10^5 DOFs
+# python scripts/bench/bench_plate.py --sizes 28 90 --ranks 1 --no-skfem \
 #     -rftc_pc_factor_mat_solver_type superlu_dist       # another direct solver
-# python scripts/bench_plate.py --kernel-study 32        # per-cell kernel cost (FFCx/JIT)
+# python scripts/bench/bench_plate.py --kernel-study 32        # per-cell kernel cost (FFCx/JIT)
 # ```
 #
 # Writes `DIR/bench_plate.csv`, `DIR/bench_plate.png` (time vs DOFs, log-log) and, with
@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 

@@ -8,14 +8,14 @@
 # Swept: meshes, fixed steps, rho_inf, and the adaptive step ([55], `--tol`).
 #
 # The staggered scheme and explicit RK4 are compared on the coupled cantilever
-# (scripts/bench_work_precision.py): the hub's and the joints' multipliers make these scenes
+# (scripts/bench/bench_work_precision.py): the hub's and the joints' multipliers make these scenes
 # index-3 DAEs, which an explicit method cannot integrate without a constraint
 # stabilization we do not build, and the staggered variant is implemented for a single plate.
 #
 # ```
-# python scripts/bench_work_precision_scenes.py               # both scenes, CSV + plots
-# python scripts/bench_work_precision_scenes.py --quick       # < 5 min, same table shape
-# python scripts/bench_work_precision_scenes.py --scenes satellite
+# python scripts/bench/bench_work_precision_scenes.py               # both scenes, CSV + plots
+# python scripts/bench/bench_work_precision_scenes.py --quick       # < 5 min, same table shape
+# python scripts/bench/bench_work_precision_scenes.py --scenes satellite
 # ```
 from __future__ import annotations
 
@@ -31,7 +31,8 @@ from mpi4py import MPI
 
 from rftc_fem import cli
 
-HERE = Path(__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[2]
+SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 
 SCENES = {
     "satellite": {"script": "satellite_array.py", "probe": "P.w",
@@ -48,12 +49,12 @@ def run(scene: str, out: Path, t_end: float, nx: int, ny: int, dt: float,
         rho_inf: float, tol: float | None = None) -> dict:
     """One serial run; returns its summary with the probe history."""
     sc = SCENES[scene]
-    cmd = [sys.executable, str(HERE / sc["script"]), *sc["args"], "--t-end", str(t_end),
+    cmd = [sys.executable, str(SCENE_SCRIPTS / sc["script"]), *sc["args"], "--t-end", str(t_end),
            "--dt", str(dt), "--nx", str(nx), "--ny", str(ny), "--rho-inf", str(rho_inf),
            "--out", str(out), "--no-progress", "--overwrite"]
     if tol is not None:
         cmd += ["--tol", str(tol)]
-    proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=str(HERE.parent)),
+    proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=str(ROOT)),
                           capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")

@@ -37,8 +37,8 @@
 # smallest case once (warm-up).
 #
 # ```
-# python scripts/bench_exudyn.py --quick     # regression mode, < 5 min
-# python scripts/bench_exudyn.py             # the table of docs/benchmarks.md
+# python scripts/bench/bench_exudyn.py --quick     # regression mode, < 5 min
+# python scripts/bench/bench_exudyn.py             # the table of docs/benchmarks.md
 # ```
 #
 # Writes `DIR/bench_exudyn.csv` and `DIR/bench_exudyn.png` (error against wall time, log-log).
@@ -59,7 +59,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 

@@ -4,9 +4,9 @@
 # settable on the command line:
 #
 # ```
-# python scripts/verification.py clamped-plate --nx 16 --ny 16
-# mpirun -n 2 python scripts/verification.py cantilever-vibration --rho-inf 1.0
-# python scripts/verification.py cantilever-moment --turns 1 -rftc_snes_monitor
+# python scripts/checks/verification.py clamped-plate --nx 16 --ny 16
+# mpirun -n 2 python scripts/checks/verification.py cantilever-vibration --rho-inf 1.0
+# python scripts/checks/verification.py cantilever-moment --turns 1 -rftc_snes_monitor
 # ```
 #
 # Each writes `DIR/summary.json` (default DIR: results/verification/CASE) with a `result`

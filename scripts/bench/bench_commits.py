@@ -16,15 +16,17 @@
 # Every run is a row of `bench_commits.csv` in --work.
 #
 # ```
-# python scripts/bench_commits.py c171333 HEAD --scene satellite --scene deploy_nocontact
-# python scripts/bench_commits.py c171333 HEAD --scene satellite --repeat 5 --work /tmp/ab
-# python scripts/bench_commits.py c171333 . --scene contact --repeat 2    # vs this checkout
-# python scripts/bench_commits.py c171333 . --scene contact --quick       # < 3 min
-# python scripts/bench_commits.py A B --scene "mine=scripts/spin_up.py --quick"
+# python scripts/bench/bench_commits.py c171333 HEAD --scene satellite --scene deploy_nocontact
+# python scripts/bench/bench_commits.py c171333 HEAD --scene satellite --repeat 5 --work /tmp/ab
+# python scripts/bench/bench_commits.py c171333 . --scene contact --repeat 2    # vs this checkout
+# python scripts/bench/bench_commits.py c171333 . --scene contact --quick       # < 3 min
+# python scripts/bench/bench_commits.py A B --scene "mine=scripts/checks/spin_up.py --quick"
 # ```
 #
 # A scene is a name from SCENES or "name=script args..." (run from the worktree's root with
-# --out and --no-progress added). `contact` is the Sec. 7.2 deployment with contact and heat
+# --out and --no-progress added; a script under scripts/ is looked for where that commit has
+# it, in scripts/ itself or in scripts/checks/ or scripts/bench/, so one command serves
+# commits from before and after scripts/ was split into these groups). `contact` is the Sec. 7.2 deployment with contact and heat
 # (deploy_array.py's defaults: 4x2 cells per panel, Q2 temperatures, dt = 0.05 s, 2 s; with
 # --quick 2x2 cells, Q1, dt = 0.1 s, 1 s), run by this file's worker on the commit's library
 # with Table 1 of this checkout. The worktrees' forms compile into the usual FFCx cache.
@@ -137,6 +139,18 @@ def worktree(repo: Path, commit: str, work: Path) -> tuple[str, Path]:
     return sha, path
 
 
+def script_in(tree: Path, script: str) -> str:
+    """``script`` (a path under scripts/) where ``tree``'s commit has it: in scripts/ or in
+    scripts/checks/ or scripts/bench/ (the layouts before and after the split)."""
+    if (tree / script).exists() or not script.startswith("scripts/"):
+        return script
+    for group in ("", "checks", "bench"):
+        candidate = Path("scripts", group, Path(script).name)
+        if (tree / candidate).exists():
+            return candidate.as_posix()
+    return script
+
+
 def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
     """Run one scene in a worktree: its summary.json and the CPU seconds (user + system)
     of the whole process (start-up included)."""
@@ -147,6 +161,8 @@ def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
         from rftc_fem.tables import TABLE1
         argv[1:2] = [str(Path(__file__).resolve()), "--worker"]
         argv += ["--table1", json.dumps(TABLE1)]
+    else:
+        argv[1] = script_in(tree, argv[1])
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -214,7 +230,7 @@ def main() -> None:
         if not cmd and name not in SCENES:
             p.error(f"unknown scene {name!r}: one of {', '.join(SCENES)} or name=command")
         scenes[name] = cmd or (QUICK.get(name, SCENES[name]) if args.quick else SCENES[name])
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     args.work.mkdir(parents=True, exist_ok=True)
     trees = {label: worktree(repo, c, args.work) for label, c in (("A", args.a), ("B", args.b))}
     rows = []

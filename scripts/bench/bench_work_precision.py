@@ -16,8 +16,8 @@
 # the same process (forms compiled beforehand, so JIT time is excluded).
 #
 # ```
-# python scripts/bench_work_precision.py              # table, CSV and plot in results/
-# python scripts/bench_work_precision.py --quick      # regression mode, < 5 min
+# python scripts/bench/bench_work_precision.py              # table, CSV and plot in results/
+# python scripts/bench/bench_work_precision.py --quick      # regression mode, < 5 min
 # ```
 from __future__ import annotations
 

@@ -16,9 +16,9 @@
 # | diverging | huge suddenly applied pressure, dt_min = dt/4 | stops with a clear reason, readable probes.csv |
 #
 # ```
-# python scripts/stability_matrix.py --quick          # coarse meshes, short times
-# python scripts/stability_matrix.py                  # full matrix (docs/stability.md)
-# python scripts/stability_matrix.py --only penalty   # cases whose name contains a word
+# python scripts/checks/stability_matrix.py --quick          # coarse meshes, short times
+# python scripts/checks/stability_matrix.py                  # full matrix (docs/stability.md)
+# python scripts/checks/stability_matrix.py --only penalty   # cases whose name contains a word
 # ```
 #
 # Outputs: OUT/matrix.csv (case, group, result, reason, numbers, wall_s) and the table on
@@ -39,7 +39,7 @@ from typing import Callable
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 G = 9.81
 
 
@@ -230,13 +230,14 @@ def strip_period() -> float:
 
 
 def run_script(script: str, *args: str) -> None:
-    """``python scripts/<script>.py *args`` (its output goes to this case's log)."""
+    """``python scripts/<script>.py *args``, ``script`` relative to scripts/ (its output goes
+    to this case's log)."""
     subprocess.run([sys.executable, str(ROOT / "scripts" / f"{script}.py"), *args], check=True)
 
 
 def cantilever(out: Path, quick: bool, dt_factor: float, rho_inf: float) -> None:
-    """scripts/verification.py cantilever-vibration at dt = dt_factor * T/50."""
-    run_script("verification", "cantilever-vibration", "--out", str(out), "--no-progress",
+    """scripts/checks/verification.py cantilever-vibration at dt = dt_factor * T/50."""
+    run_script("checks/verification", "cantilever-vibration", "--out", str(out), "--no-progress",
                "--nx", "8" if quick else "16", "--dt", repr(dt_factor * strip_period() / 50.0),
                "--periods", "5" if quick else "10", "--rho-inf", repr(rho_inf))
 

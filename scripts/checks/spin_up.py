@@ -15,7 +15,7 @@
 # form) and the root edge is clamped to it with Lagrange multipliers (joints.Clamp).
 #
 # ```
-# python scripts/spin_up.py --nx 10 --dt 0.01 --t-end 30
+# python scripts/checks/spin_up.py --nx 10 --dt 0.01 --t-end 30
 # ```
 #
 # Probes: tip.w / tip.u (transverse / axial displacement of the tip in the hub frame, Eq. 53),

@@ -7,8 +7,8 @@
 # curvature, Eq. 6) integrated by generalized-alpha with one Newton solve per step.
 #
 # ```
-# python scripts/heavy_cantilever.py          # writes results/heavy_cantilever/
-# mpirun -n 2 python scripts/heavy_cantilever.py --nx 16 --ny 8 -rftc_snes_monitor
+# python scripts/checks/heavy_cantilever.py          # writes results/heavy_cantilever/
+# mpirun -n 2 python scripts/checks/heavy_cantilever.py --nx 16 --ny 8 -rftc_snes_monitor
 # ```
 #
 # Outputs (README, "What a run writes"): probes.csv (P.x, P.z, P.w at the free corner P, energy),

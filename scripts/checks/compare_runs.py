@@ -1,6 +1,6 @@
 """Compare the probe histories of two sets of runs, run by run and column by column.
 
-    python scripts/compare_runs.py A B [--tol 0] [--csv FILE]
+    python scripts/checks/compare_runs.py A B [--tol 0] [--csv FILE]
 
 A and B are two output directories of ``scripts/paper.py`` (their ``runs/<name>/``), or two
 single run directories (each with a ``probes.csv``). A refactor that must not change results
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from rftc_fem import cli  # noqa: E402
