@@ -110,7 +110,7 @@ def test_unknown_argument_is_refused(tmp_path, args, expect):
                                           for p in SCRIPTS.glob("**/*.py")
                                           if p.stem != "stability_matrix"))
 def test_every_script_refuses_a_stray_word(tmp_path, script):
-    positional = {"checks/verification": ["rigid-motion"],
+    positional = {"checks/verification": ["rigid-motion"], "checks/compare_runs": ["A", "B"],
                   "bench/bench_commits": ["c171333", "HEAD"]}
     line = _refused(script, *positional.get(script, []), "stray", out=tmp_path / "out")
     assert line == f"{Path(script).name}.py: error: unrecognized argument 'stray'"

@@ -64,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tol", type=cli.nonnegative, default=0.0,
                    help="largest accepted relative difference (0: bit for bit)")
     p.add_argument("--csv", type=Path, default=None, help="also write the table here")
-    args = p.parse_args(argv)
+    args, rest = p.parse_known_args(argv)
+    if rest:
+        p.error(f"unrecognized argument {rest[0]!r}")
     ra, rb = runs(args.a), runs(args.b)
     if not ra or not rb:
         print(f"no probes.csv under {args.a if not ra else args.b}", file=sys.stderr)
@@ -92,4 +94,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except cli.UsageError as err:  # one line, exit 2, as every script (README)
+        print(f"{Path(sys.argv[0]).name}: error: {err}", file=sys.stderr)
+        sys.exit(cli.EXIT_USAGE)
