@@ -1,6 +1,6 @@
 """Compare the probe histories of two sets of runs, run by run and column by column.
 
-    python scripts/compare_runs.py A B [--tol 0] [--csv FILE]
+    python scripts/checks/compare_runs.py A B [--tol 0] [--csv FILE]
 
 A and B are two output directories of ``scripts/paper.py`` (their ``runs/<name>/``), or two
 single run directories (each with a ``probes.csv``). A refactor that must not change results
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from rftc_fem import cli  # noqa: E402
@@ -64,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tol", type=cli.nonnegative, default=0.0,
                    help="largest accepted relative difference (0: bit for bit)")
     p.add_argument("--csv", type=Path, default=None, help="also write the table here")
-    args = p.parse_args(argv)
+    args, rest = p.parse_known_args(argv)
+    if rest:
+        p.error(f"unrecognized argument {rest[0]!r}")
     ra, rb = runs(args.a), runs(args.b)
     if not ra or not rb:
         print(f"no probes.csv under {args.a if not ra else args.b}", file=sys.stderr)
@@ -92,4 +94,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except cli.UsageError as err:  # one line, exit 2, as every script (README)
+        print(f"{Path(sys.argv[0]).name}: error: {err}", file=sys.stderr)
+        sys.exit(cli.EXIT_USAGE)
