@@ -12,7 +12,6 @@ differs by more than ``tol`` or is missing from one side.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 from pathlib import Path
