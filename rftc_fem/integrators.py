@@ -16,11 +16,17 @@ h' the history is moved to the new offset, a_n <- qdd_n + (h'/h) (a_n - qdd_n) (
 the offset, which keeps the scheme second order on a varying step sequence; without it the
 order drops to one). At rho_inf = 1 (a_m = a_f) a_n = qdd_n and nothing changes.
 
-Newton starts from q_n + h qd_n, the constant-velocity part of the predictor (56)-(57). The
+Newton's start (``predictor``): by default q_n + h qd_n (``"velocity"``), the
+constant-velocity part of the predictor (56)-(57); ``"state"`` starts from q_n. The
 acceleration terms of (57), h^2 (1/2 - beta) a_n + h^2 beta a_{n+1}, are left out: for the
 unresolved modes (omega h >> 1) of a finite-element model they scale as (omega h)^2 and throw
 the start far from the solution (docs/stability.md: at h = T/2 of a cantilever strip the
-first residual is 7e7 instead of 4e-2). The converged step does not depend on the start.
+first residual is 7e7 instead of 4e-2). The velocity term scales as omega h and, in a large
+rotation, stretches every fibre by |h qd_x|^2 / 2 (a straight-line step off the arc): on a
+stiff-membrane plate in large rotation that start holds a membrane energy of the order of
+the whole bending energy or more, and Newton wanders for 7-19 iterations and rejects steps,
+where ``"state"`` needs 5-6 (docs/benchmarks.md, (b2)). The converged step does not depend
+on the start.
 
 ``ThetaMethod`` for first-order fields p (temperatures), Eqs. (66-68):
 M (p_{n+1} - p_n)/h + theta R(p_{n+1}) + (1 - theta) R(p_n) = 0.
@@ -60,15 +66,23 @@ class AlphaParameters:
         return 0.25 * (self.gamma + 0.5) ** 2
 
 
+PREDICTORS = ("velocity", "state")
+
+
 class AlphaArrays:
     """Generalized-alpha state on plain arrays: ``q`` is a view of the Newton unknown.
 
     Holds q_n, qd_n, qdd_n, a_n and the step's q_hat, v_hat, acc_hat, so that
     qdd_{n+1} = beta' (q - q_hat) + acc_hat and qd_{n+1} = gamma' (q - q_hat) + v_hat.
+    ``predictor``: Newton's start, one of :data:`PREDICTORS` (module docstring).
     """
 
-    def __init__(self, q: np.ndarray, params: AlphaParameters, new=np.zeros_like) -> None:
+    def __init__(self, q: np.ndarray, params: AlphaParameters, new=np.zeros_like,
+                 predictor: str = "velocity") -> None:
+        if predictor not in PREDICTORS:
+            raise ValueError(f"predictor must be one of {PREDICTORS}, got {predictor!r}")
         self.params = params
+        self.predictor = predictor
         self.q = q
         self.q_n, self.v_n, self.acc_n, self.a_n = (new(q) for _ in range(4))
         self.q_hat, self.v_hat, self.acc_hat = (new(q) for _ in range(3))
@@ -89,8 +103,8 @@ class AlphaArrays:
 
     def prepare(self, h: float) -> None:
         """Set the step size h, the step's coefficients (Eqs. 57-58, 65) and Newton's start
-        q_n + h qd_n into q; a step size other than the last one moves a_n to the new
-        offset (module docstring)."""
+        (q_n + h qd_n, or q_n) into q; a step size other than the last one moves a_n to the
+        new offset (module docstring)."""
         if not h > 0.0:
             raise ValueError(f"time step must be positive, got {h!r}")
         p = self.params
@@ -103,7 +117,7 @@ class AlphaArrays:
         self.q_hat[:] = self.q_n + h * self.v_n + h * h * (0.5 - b) * self.a_n
         self.v_hat[:] = self.v_n + h * (1.0 - g) * self.a_n
         self.acc_hat[:] = (am * self.a_n - af * self.acc_n) / (1.0 - af)
-        self.q[:] = self.q_n + h * self.v_n
+        self.q[:] = self.q_n + h * self.v_n if self.predictor == "velocity" else self.q_n
 
     def acceleration_of(self, q: np.ndarray) -> np.ndarray:
         """qdd_{n+1} for a given q_{n+1} (works on complex arrays too)."""
@@ -165,7 +179,8 @@ class GeneralizedAlpha(AlphaArrays):
     ``acceleration`` and ``velocity`` are UFL expressions of q_{n+1} for the residual forms.
     """
 
-    def __init__(self, q: fem.Function, params: AlphaParameters) -> None:
+    def __init__(self, q: fem.Function, params: AlphaParameters,
+                 predictor: str = "velocity") -> None:
         V = q.function_space
         self.function = q
         self._functions: list[fem.Function] = []
@@ -175,7 +190,7 @@ class GeneralizedAlpha(AlphaArrays):
             self._functions.append(f)
             return f.x.array
 
-        super().__init__(q.x.array, params, new)
+        super().__init__(q.x.array, params, new, predictor)
         fq_hat, fv_hat, facc_hat, fv = self._functions[4:8]
         fv.name = f"{q.name}_velocity"
         self.v_function = fv

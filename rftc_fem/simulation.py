@@ -15,6 +15,10 @@ Step limiters (by default every integrator or global term with a ``max_step()`` 
 largest step the trial state admits; a longer step is rejected and retried at that size (not
 below dt_min), and grows back like a step halved after a Newton failure.
 
+Newton's start in each step is the integrators' predictor (rftc_fem/integrators.py); the
+command-line option ``-<prefix>predictor velocity|state`` sets it for every generalized-alpha
+state of the run (``state``, q_n, for stiff plates in large rotation: docs/benchmarks.md).
+
 Hooks are lists: ``before_step`` (time-dependent data of the step being solved) and
 ``after_step`` (work on an accepted step, outputs); a caller adds its own with ``append``.
 A scene is usually built by ``rftc_fem.model.Model``, which fills them from the roles of the
@@ -35,7 +39,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .assembly import MonolithicSystem
-from .integrators import AlphaArrays, GeneralizedAlpha, ThetaMethod
+from .integrators import PREDICTORS, AlphaArrays, GeneralizedAlpha, ThetaMethod
 from .joints import Multipliers
 from .newton import NewtonSolver
 
@@ -112,6 +116,15 @@ class Simulation:
         self.stages = list(stages) if stages else [
             NewtonSolver(system, prefix=prefix, options=newton_options)]
         self.newton = self.stages[-1]
+        opts = PETSc.Options()
+        if opts.hasName(prefix + "predictor"):
+            predictor = opts.getString(prefix + "predictor")
+            if predictor not in PREDICTORS:
+                raise ValueError(f"-{prefix}predictor must be one of {PREDICTORS}, "
+                                 f"got {predictor!r}")
+            for it in self.integrators:
+                if isinstance(it, AlphaArrays):
+                    it.predictor = predictor
         self.before_step: list[Hook] = [before_step] if callable(before_step) \
             else list(before_step)
         self.after_step: list[Hook] = [after_step] if callable(after_step) else list(after_step)
