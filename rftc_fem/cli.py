@@ -36,6 +36,7 @@ from petsc4py import PETSc
 
 from . import simulation
 from .checkpoint import CheckpointError, Schedule
+from .integrators import PREDICTORS
 
 EXIT_OK, EXIT_CHECK, EXIT_USAGE, EXIT_SOLVE, EXIT_ERROR = 0, 1, 2, 3, 4
 
@@ -164,6 +165,7 @@ def parse(p: argparse.ArgumentParser, argv: Sequence[str] | None = None,
     _state["traceback"] = "--traceback" in argv
     args, rest = p.parse_known_args(argv)
     petsc = _petsc_arguments(p, rest)
+    _check_petsc_values(petsc)
     _state["traceback"] = args.traceback
     if quick:
         apply_quick(p, args, **quick)
@@ -215,6 +217,16 @@ def _petsc_arguments(p: argparse.ArgumentParser, rest: Sequence[str]) -> list[st
         else:
             raise UsageError(f"unrecognized argument {a!r}")
     return out
+
+
+def _check_petsc_values(petsc: Sequence[str]) -> None:
+    """Options of ours that PETSc does not check: ``-rftc_predictor`` (Newton's start)."""
+    for k, a in enumerate(petsc):
+        if a.lstrip("-") == PETSC_PREFIX + "predictor":
+            value = petsc[k + 1] if k + 1 < len(petsc) else ""
+            if value not in PREDICTORS:
+                raise UsageError(f"argument {a}: {value!r} is not one of "
+                                 + ", ".join(PREDICTORS))
 
 
 def _is_number(text: str) -> bool:

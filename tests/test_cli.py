@@ -86,6 +86,7 @@ def _refused(script, *args, out):
     ("checks/verification", ["clamped-plate", "--turns", "1"], "--turns"),  # not this case's
     # was ZeroDivisionError:
     ("checks/verification", ["cantilever-moment", "--turns", "0"], "--turns"),
+    ("cantilever_thermal", ["-rftc_predictor", "taylor"], "-rftc_predictor"),
 ])
 def test_bad_value_is_one_line_naming_the_option(tmp_path, script, args, expect):
     line = _refused(script, *args, out=tmp_path / "out")
