@@ -3,6 +3,7 @@ fem.Constants (issue 14; issue 12 section 4)."""
 import numpy as np
 import pytest
 import ufl
+from dolfinx import fem
 from mpi4py import MPI
 
 from forms import plate as plate_forms
@@ -143,8 +144,15 @@ def test_material_parameters_compile_once_and_equal_literals():
 
 
 def test_thermal_parameters_compile_once():
-    """The heat residual's signature does not depend on c, kbar, alpha_m, zeta, S0 or alpha0."""
+    """The heat residual's signature does not depend on c, kbar, alpha_m, zeta, S0 or alpha0.
+
+    UFL orders the operands of a product of two Constants by their repr, in which the count
+    is a decimal string ("...9)" sorts after "...10)"), so two otherwise equal forms whose
+    Constants straddle a power of ten differ in signature (one more kernel compiled). The
+    forms compared here are built with all Constant counts in one decade."""
     msh = rectangle(MPI.COMM_WORLD, 1.0, 0.5, 2, 1)
+    while fem.Constant(msh, 0.0).count() < 1000:
+        pass
     sigs = set()
     for c, k, a, angle in ((921.0, 1.5, 0.79, 0.3), (460.5, 3.0, 0.5, 0.9)):
         plate = Plate(msh, TABLE1)
