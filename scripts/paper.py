@@ -1044,13 +1044,23 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
         lines += ["", "## Why not", ""]
         for c, o in nots:
             lines.append(f"- **{c.id}** ({o.verdict}): {c.reason or 'not yet investigated'}")
-    lines += ["", "## Runs", "", "| run | command | status | wall time (s) |", "| --- | --- | --- | --- |"]
+    lines += ["", "## Runs", "",
+              "Steps, the cost of a step and its ratio to the floor (one assembly and one LU "
+              "per Newton iteration taken) are the run's summary.json (`step_cost`).", "",
+              "| run | command | status | wall time (s) | steps | ms/step | step/floor |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in sorted(records, key=lambda r: r["name"]):
         run = RUNS[r["name"]]
         cmd = " ".join([f"scripts/{run.script}.py", *run.args, *(("--quick", *run.quick) if quick else ())])
         wt = r.get("wall_time_s")
-        lines.append(f"| {r['name']} | `{cmd}` | {r['status']}{' (reused)' if r['reused'] else ''} "
-                     f"| {wt:.0f} |" if wt is not None else f"| {r['name']} | `{cmd}` | {r['status']} | |")
+        path = base / "runs" / r["name"] / "summary.json"
+        s = json.loads(path.read_text()) if path.is_file() else {}
+        cost = s.get("step_cost") or {}
+        cells = [f"{wt:.0f}" if wt is not None else "", str(s.get("steps", "")),
+                 f"{1e3 * cost['step_s']:.1f}" if cost.get("step_s") else "",
+                 f"{cost['floor_ratio']:.2f}" if cost.get("floor_ratio") else ""]
+        lines.append(f"| {r['name']} | `{cmd}` | {r['status']}{' (reused)' if r['reused'] else ''} | "
+                     + " | ".join(cells) + " |")
     lines += ["", "## Figures", ""]
     for name, note in figures.items():
         lines.append(f"- `{name}.png`" + (f": {note}" if note else ""))

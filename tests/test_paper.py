@@ -65,3 +65,6 @@ def test_report_only_names_runs_made_by_other_code(paper, tmp_path, monkeypatch)
     assert "0 of 1 runs were made by the code here, 1 by other code" in text
     wall = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text())["wall_time_s"]
     assert f"add up to {wall:.0f} s" in text
+    steps = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text()).get("steps", "")
+    row = [line for line in text.splitlines() if line.startswith("| v |")]
+    assert len(row) == 1 and f"| {steps} |" in row[0]
