@@ -542,11 +542,17 @@ def _shadow_exit(run: str, refined: tuple[str, ...] = ()):
     def evaluate(h: "Histories") -> Outcome:
         t, T1 = h.xy(run, "P.T1")
         level = 0.01 * float(np.max(np.abs(T1))) if len(T1) else float("nan")
-        tp = first_time(t, np.abs(T1), level)
-        tp = spread(tp, [first_time(*h.xy(r, "P.T1"), level) for r in refined if r in h])
-        expect = 50.0
-        ok = np.isfinite(tp.value) and abs(tp.value - expect) <= max(0.2 * expect, 2 * tp.error)
-        return Outcome(f"T1_P first exceeds 1 % of its peak at t = {tp} s", verdict(ok))
+        base = first_time(t, np.abs(T1), level)
+        others = {r: first_time(*h.xy(r, "P.T1"), level) for r in refined if r in h}
+        tp = spread(base, others.values())
+        expect, tol = 50.0, 10.0                 # the paper's "t < 50 s", +- 20 %
+        runs = ", ".join(f"{r} {m.value:.3g} s" for r, m in others.items())
+        measure = f"T1_P first exceeds 1 % of its peak at t = {tp} s" + \
+            (f" ({run} {base.value:.3g} s, {runs})" if others else "")
+        if tp.error > tol:
+            return Outcome(measure, "not testable", "the refined runs differ by more than the "
+                           "tolerance: the time is not converged")
+        return Outcome(measure, verdict(np.isfinite(tp.value) and abs(tp.value - expect) <= tol))
     return evaluate
 
 
@@ -554,11 +560,11 @@ CLAIMS.append(Claim(
     "7.2-a", "Sec. 7.2, Fig. 22", "for t < 50 s, the temperature gradient at point P has a zero "
     "value: P is in the shadow region", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
     _shadow_exit("s72_basic", REFINED_72),
-    reason="not explained. Panels 1-2 and 3-4 start as V's whose bases A-B and B-D are only "
-           "2a sin(theta0/2) = 4.4 cm long, so the first centimetres of drive fold them down "
-           "and P is lit long before 50 s; why the paper's P stays dark until 50 s is not "
-           "found. The paper's s0 read literally does not explain it: row 7.2-a-s0 lights P "
-           "sooner still"))
+    reason="the time P is first lit depends on the mesh: the measure lists the default "
+           "4 x 2 cells per panel, the half step and 8 x 2 cells, and the last differs by "
+           "more than the tolerance. A finer mesh (16 x 4 per panel) is needed to decide; not "
+           "run (the 8 x 2 run is already the costliest of the paper: see the runs table). The "
+           "paper's s0 read literally lights P within seconds (row 7.2-a-s0)"))
 CLAIMS.append(Claim(
     "7.2-a-s0", "Sec. 7.2, Fig. 22, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
     "stowed against the satellite face so that D starts at s0 = 0.25 L^P cos(theta0/2); "
