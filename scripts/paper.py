@@ -680,21 +680,26 @@ CLAIMS.append(Claim(
 
 
 def _both_elements(h: "Histories") -> Outcome:
-    d = h["s72_basic"]
-    sts, strs = float(np.max(d["sts.force"])), float(np.max(d["strs.force"]))
-    return Outcome(f"peak normal force STS {sts:.3g} N, STRS {strs:.3g} N",
-                   verdict(sts > 0 and strs > 0))
+    runs = ["s72_basic", *(r for r in REFINED_72 if r in h)]
+    peaks = {r: (float(np.max(h[r]["sts.force"])), float(np.max(h[r]["strs.force"])))
+             for r in runs}
+    shown = {r: sts > 0 and strs > 0 for r, (sts, strs) in peaks.items()}
+    measure = "peak normal force STS / STRS: " + "; ".join(
+        f"{r} {sts:.3g} / {strs:.3g} N" for r, (sts, strs) in peaks.items())
+    if len(set(shown.values())) > 1:
+        return Outcome(measure, "not testable", "the refined runs disagree: not converged")
+    return Outcome(measure, verdict(shown["s72_basic"]))
 
 
 CLAIMS.append(Claim(
     "7.2.1-c", "Sec. 7.2.1", "the deployment requires a combination of STS and STRS contact "
     "elements to avoid mutual penetration", "both the panel-panel (STS) and the panel-satellite "
     "(STRS) force are non-zero at some time", _both_elements,
-    reason="in this stowed geometry STRS cannot engage: A, B and D start on the satellite "
-           "face, panels 1-2 fold down into the triangle A-P-B at once, STS keeps it from "
-           "inverting, so every point stays at x >= x_A while x_B >= x_A, and B moves "
-           "outward. Row 7.2.1-c-sts shows the run without STRS; row 7.2.1-c-s0 the paper's "
-           "s0 read literally, where STRS is needed and STS is not"))
+    reason="it depends on the mesh (the measure gives each run's peak forces). On the "
+           "default 4 x 2 cells per panel nothing approaches the satellite: panels 1-2 fold "
+           "down into the triangle A-P-B at once, STS keeps it from inverting, and a run "
+           "without STRS is unchanged (row 7.2.1-c-sts); on 8 x 2 cells STRS engages. A finer "
+           "mesh is needed to decide; row 7.2.1-c-s0 gives the paper's s0 read literally"))
 
 
 def _strs_needed(both: str, sts_only: str):
@@ -719,7 +724,8 @@ CLAIMS.append(Claim(
     "penetrate the satellite)", "the run with STS only (`--strs off`, 60 s) against the "
     "default: min x_B, x_P < 0.99 m without STRS, and STS active with both",
     _strs_needed("s72_basic", "s72_sts_only"),
-    reason="see 7.2.1-c: in the zig-zag stack nothing approaches the satellite"))
+    reason="on the default mesh nothing approaches the satellite (see 7.2.1-c, which also "
+           "shows that the 8 x 2 mesh differs)"))
 CLAIMS.append(Claim(
     "7.2.1-c-s0", "Sec. 7.2.1, Fig. 23, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
     "stowed against the satellite face; `--stowed face_desc`, 60 s)", "as 7.2.1-c-sts, on the "
