@@ -36,7 +36,7 @@ from petsc4py import PETSc
 
 from . import simulation
 from .checkpoint import CheckpointError, Schedule
-from .integrators import PREDICTORS
+from .integrators import check_predictor
 
 EXIT_OK, EXIT_CHECK, EXIT_USAGE, EXIT_SOLVE, EXIT_ERROR = 0, 1, 2, 3, 4
 
@@ -223,10 +223,10 @@ def _check_petsc_values(petsc: Sequence[str]) -> None:
     """Options of ours that PETSc does not check: ``-rftc_predictor`` (Newton's start)."""
     for k, a in enumerate(petsc):
         if a.lstrip("-") == PETSC_PREFIX + "predictor":
-            value = petsc[k + 1] if k + 1 < len(petsc) else ""
-            if value not in PREDICTORS:
-                raise UsageError(f"argument {a}: {value!r} is not one of "
-                                 + ", ".join(PREDICTORS))
+            try:
+                check_predictor(petsc[k + 1] if k + 1 < len(petsc) else "")
+            except ValueError as err:
+                raise UsageError(f"argument {a}: {err}") from None
 
 
 def _is_number(text: str) -> bool:

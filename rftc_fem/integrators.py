@@ -69,6 +69,13 @@ class AlphaParameters:
 PREDICTORS = ("velocity", "state")
 
 
+def check_predictor(predictor: str) -> str:
+    """``predictor`` if it is one of :data:`PREDICTORS`, else ValueError."""
+    if predictor not in PREDICTORS:
+        raise ValueError(f"predictor must be one of {PREDICTORS}, got {predictor!r}")
+    return predictor
+
+
 class AlphaArrays:
     """Generalized-alpha state on plain arrays: ``q`` is a view of the Newton unknown.
 
@@ -79,10 +86,8 @@ class AlphaArrays:
 
     def __init__(self, q: np.ndarray, params: AlphaParameters, new=np.zeros_like,
                  predictor: str = "velocity") -> None:
-        if predictor not in PREDICTORS:
-            raise ValueError(f"predictor must be one of {PREDICTORS}, got {predictor!r}")
         self.params = params
-        self.predictor = predictor
+        self.predictor = check_predictor(predictor)
         self.q = q
         self.q_n, self.v_n, self.acc_n, self.a_n = (new(q) for _ in range(4))
         self.q_hat, self.v_hat, self.acc_hat = (new(q) for _ in range(3))

@@ -204,10 +204,9 @@ class Model:
         return [p.after_step for p in self.parts if isinstance(p, AfterStep)]
 
     def limiters(self) -> list:
-        """Parts, terms and integrators that bound the step."""
-        found = [o for o in (*self.parts, *self.terms(), *self.integrators())
-                 if isinstance(o, StepLimiter)]
-        return [o for k, o in enumerate(found) if all(o is not f for f in found[:k])]
+        """Parts, terms and integrators that bound the step (Simulation drops repeats)."""
+        return [o for o in (*self.parts, *self.terms(), *self.integrators())
+                if isinstance(o, StepLimiter)]
 
     def state_holders(self) -> list:
         """Parts with a state that are checkpointed neither as terms nor as integrators."""

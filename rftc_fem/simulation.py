@@ -39,7 +39,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .assembly import MonolithicSystem
-from .integrators import PREDICTORS, AlphaArrays, GeneralizedAlpha, ThetaMethod
+from .integrators import AlphaArrays, GeneralizedAlpha, ThetaMethod, check_predictor
 from .joints import Multipliers
 from .newton import NewtonSolver
 
@@ -118,10 +118,7 @@ class Simulation:
         self.newton = self.stages[-1]
         opts = PETSc.Options()
         if opts.hasName(prefix + "predictor"):
-            predictor = opts.getString(prefix + "predictor")
-            if predictor not in PREDICTORS:
-                raise ValueError(f"-{prefix}predictor must be one of {PREDICTORS}, "
-                                 f"got {predictor!r}")
+            predictor = check_predictor(opts.getString(prefix + "predictor"))
             for it in self.integrators:
                 if isinstance(it, AlphaArrays):
                     it.predictor = predictor
