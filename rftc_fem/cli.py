@@ -37,6 +37,7 @@ from petsc4py import PETSc
 from . import simulation
 from .checkpoint import CheckpointError, Schedule
 from .integrators import check_predictor
+from .newton import check_reuse
 
 EXIT_OK, EXIT_CHECK, EXIT_USAGE, EXIT_SOLVE, EXIT_ERROR = 0, 1, 2, 3, 4
 
@@ -220,11 +221,15 @@ def _petsc_arguments(p: argparse.ArgumentParser, rest: Sequence[str]) -> list[st
 
 
 def _check_petsc_values(petsc: Sequence[str]) -> None:
-    """Options of ours that PETSc does not check: ``-rftc_predictor`` (Newton's start)."""
+    """Options of ours that PETSc does not check: ``-rftc_predictor`` (Newton's start) and
+    ``-rftc_jacobian_reuse`` (Newton's strategy)."""
+    checks = {PETSC_PREFIX + "predictor": check_predictor,
+              PETSC_PREFIX + "jacobian_reuse": check_reuse}
     for k, a in enumerate(petsc):
-        if a.lstrip("-") == PETSC_PREFIX + "predictor":
+        check = checks.get(a.lstrip("-"))
+        if check is not None:
             try:
-                check_predictor(petsc[k + 1] if k + 1 < len(petsc) else "")
+                check(petsc[k + 1] if k + 1 < len(petsc) else "")
             except ValueError as err:
                 raise UsageError(f"argument {a}: {err}") from None
 

@@ -211,10 +211,11 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     # the satellite's shadow on the panels (c_s of Eq. 36)
     shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))])) \
         if thermal_on and shadowing else None
-    # modified Newton where it was measured to keep the probes (docs/benchmarks.md): the
-    # mechanics alone; contact and the shadow's switching keep full Newton
-    reuse = contact_term is None and model == "rfc"
-    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": int(reuse)})
+    # modified Newton as measured to keep the probes (docs/benchmarks.md, "Newton strategy"):
+    # the mechanics alone keep a Jacobian across steps; contact and heat take a fresh one at
+    # each step (the active set and the shadow change between steps)
+    reuse = "yes" if contact_term is None and model == "rfc" else "step"
+    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse})
     names, sample = _probes(geo, panels, alphas, thermals if thermal_on else [], hinges,
                             wires, drv, contact_term)
     switches = {"model": model, "contact": "on" if contact else "off",

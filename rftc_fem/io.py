@@ -54,6 +54,12 @@ class ProbeCSV:
             self._fh.close()
 
 
+def read_probes(path: Path) -> dict[str, np.ndarray]:
+    """A ``probes.csv`` as {column ("t" or a probe name): values}."""
+    d = np.genfromtxt(path, delimiter=",", names=True, deletechars="", ndmin=1)
+    return {name: np.atleast_1d(d[name]) for name in d.dtype.names}
+
+
 def write_summary(path: Path, summary: dict, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
     """``summary.json`` (rank 0): strict JSON, NaN and +-inf written as null, replaced
     atomically (a temporary file renamed over it), so a reader never sees half a file."""

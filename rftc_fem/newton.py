@@ -11,11 +11,12 @@ checked by :meth:`NewtonSolver._converged`:
   criterion of Eq. 74), or the residual has dropped by ``-snes_rtol``, or below a
   user-given ``-snes_atol`` (none by default).
 
-**Modified Newton** (``jacobian_reuse``; off by default, on in the scenes where it was shown
-to keep the probes: the free satellite, the deployment without contact and heat -- a scene
-passes ``options={"jacobian_reuse": 1}``): the Jacobian and its factorization
-are kept, within a step and across steps, while that is cheaper: after each iteration with
-a kept Jacobian the rate r = ||F_k|| / ||F_{k-1}|| predicts the iterations still needed to
+**Modified Newton** (``jacobian_reuse``, one of :data:`REUSE_MODES`): ``"no"`` is full
+Newton (the default); ``"step"`` assembles a fresh Jacobian at each step's first iteration
+and keeps its factorization for the step's later iterations while that is cheaper; ``"yes"``
+keeps it across steps too. A scene passes ``options={"jacobian_reuse": "step"}`` where it
+was shown to keep the probes (scripts/bench/bench_newton.py, docs/benchmarks.md). After each iteration with a kept
+Jacobian the rate r = ||F_k|| / ||F_{k-1}|| predicts the iterations still needed to
 reach the criteria; when they cost more than a refresh (assembly + factorization,
 ``REFRESH_COST`` kept iterations) plus ~2 Newton iterations, or r >= ``max_rate``, a fresh
 Jacobian is assembled. A call of :meth:`request_refresh` (the step size or a contact active
@@ -24,7 +25,8 @@ is redone from its start with full Newton. With a kept Jacobian only the residua
 end a solve (||dx|| bounds the error only after a fresh one).
 
 Every ``-<prefix>snes_*``, ``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command
-line overrides the defaults, and ``-<prefix>jacobian_reuse``, ``-<prefix>jacobian_max_rate``,
+line overrides the defaults, and ``-<prefix>jacobian_reuse no|step|yes``,
+``-<prefix>jacobian_max_rate``,
 ``-<prefix>jacobian_refresh_cost``, ``-<prefix>floor_factor`` set the strategy.
 """
 from __future__ import annotations
@@ -55,7 +57,8 @@ DEFAULT_OPTIONS = {
 # Strategy defaults (see the module docstring). FLOOR_FACTOR: eps |J| |x| bounds the
 # rounding error of every row's sum; the residual stagnates at ~0.2 of it in the scenes
 # measured (docs/benchmarks.md), so 1 stops there without the polishing iteration
-JACOBIAN_REUSE = False
+REUSE_MODES = ("no", "step", "yes")
+JACOBIAN_REUSE = "no"
 MAX_RATE = 0.9
 # a refresh (assembly + factorization) in units of an iteration with a kept Jacobian
 # (residual + back solve): measured 5 (deployment) to 8 (satellite), docs/benchmarks.md. A
@@ -64,6 +67,18 @@ REFRESH_COST = 6.0
 FLOOR_FACTOR = 1.0
 FLOOR_EVERY = 8
 _EPS = float(np.finfo(float).eps)
+
+
+def check_reuse(value) -> str:
+    """The :data:`REUSE_MODES` entry of ``value`` (also a bool or 0/1: no/yes), else ValueError."""
+    if isinstance(value, (bool, int, np.integer)) and value in (0, 1):
+        return "yes" if value else "no"
+    text = str(value).strip().lower()
+    mode = {"0": "no", "false": "no", "1": "yes", "true": "yes"}.get(text, text)
+    if mode not in REUSE_MODES:
+        raise ValueError(f"jacobian_reuse must be one of {'|'.join(REUSE_MODES)}, "
+                         f"got {value!r}")
+    return mode
 
 
 @dataclass
@@ -85,21 +100,21 @@ class NewtonSolver:
     """
 
     def __init__(self, system: MonolithicSystem, prefix: str = "rftc_",
-                 options: dict | None = None, jacobian_reuse: bool | None = None,
+                 options: dict | None = None, jacobian_reuse: bool | str | None = None,
                  max_rate: float | None = None, floor_factor: float | None = None) -> None:
         self.system = system
         self.prefix = prefix
         opts = PETSc.Options()
         options = dict(options or {})
         # a scene's choice, not written to the (global) options database: the command line wins
-        reuse = bool(options.pop("jacobian_reuse", JACOBIAN_REUSE))
+        reuse = options.pop("jacobian_reuse", JACOBIAN_REUSE)
         if not opts.hasName("options_left"):  # options meant for solvers a scene lacks
             opts["options_left"] = 0
         for key, value in {**DEFAULT_OPTIONS, **options}.items():
             if not opts.hasName(prefix + key):
                 opts[prefix + key] = value
-        self.jacobian_reuse = bool(opts.getBool(prefix + "jacobian_reuse", reuse)) \
-            if jacobian_reuse is None else bool(jacobian_reuse)
+        self.jacobian_reuse = opts.getString(prefix + "jacobian_reuse", str(reuse)) \
+            if jacobian_reuse is None else jacobian_reuse
         self.max_rate = float(opts.getReal(prefix + "jacobian_max_rate", MAX_RATE)) \
             if max_rate is None else float(max_rate)
         self.floor_factor = float(opts.getReal(prefix + "floor_factor", FLOOR_FACTOR)) \
@@ -139,6 +154,15 @@ class NewtonSolver:
         self._floor_age = 0
 
     # -- strategy -------------------------------------------------------------------------
+    @property
+    def jacobian_reuse(self) -> str:
+        """One of :data:`REUSE_MODES` (set from any value :func:`check_reuse` takes)."""
+        return self._reuse
+
+    @jacobian_reuse.setter
+    def jacobian_reuse(self, value) -> None:
+        self._reuse = check_reuse(value)
+
     def request_refresh(self) -> None:
         """Assemble and factorize a fresh Jacobian at the next Newton iteration (call when
         the system changed discontinuously: step size, contact active set, ...)."""
@@ -152,7 +176,7 @@ class NewtonSolver:
     def _jacobian(self, snes, x: PETSc.Vec, J: PETSc.Mat, P: PETSc.Mat) -> None:
         """SNES Jacobian callback: assemble, or keep the factorized one (P untouched, so
         PETSc's PCSetUp keeps its factorization)."""
-        if self.jacobian_reuse and self._have_jacobian and not self._refresh and \
+        if self.jacobian_reuse != "no" and self._have_jacobian and not self._refresh and \
                 not self._worth_refreshing(snes.getIterationNumber()):
             self._fresh = False
             self._stale_used = True
@@ -233,7 +257,9 @@ class NewtonSolver:
         system.gather(system.x)
         self._jacs = 0
         self._stale_used = False
-        start = system.x.copy() if self.jacobian_reuse else None
+        if self.jacobian_reuse == "step":
+            self._refresh = True
+        start = system.x.copy() if self.jacobian_reuse != "no" else None
         its, reason, hist = self._snes_solve()
         if reason <= 0 and self._stale_used:
             log.info("Newton with a kept Jacobian failed (%s): full Newton from the start",
@@ -241,7 +267,7 @@ class NewtonSolver:
             start.copy(system.x)
             self._refresh = True
             self._stale_used = False
-            keep_reuse, self.jacobian_reuse = self.jacobian_reuse, False
+            keep_reuse, self.jacobian_reuse = self.jacobian_reuse, "no"
             try:
                 its2, reason, hist = self._snes_solve()
             finally:

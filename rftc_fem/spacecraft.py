@@ -148,10 +148,11 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
     if shadowing and thermal.enabled:
         half = np.ones(3)                      # the 2 m cube of hub_and_array
         shadow = scene.add(ShadowCaster([thermal], boxes=[(hub, -half, half)]))
-    # modified Newton for the free-floating satellite without shadow, where it was measured
-    # to keep the probes (docs/benchmarks.md)
-    reuse = prescribed_motion is None and shadow is None
-    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": int(reuse)})
+    # modified Newton as measured to keep the probes (docs/benchmarks.md, "Newton strategy"):
+    # the free satellite (with or without the hub's shadow) keeps a Jacobian across steps;
+    # the prescribed motion (the maneuver) takes a fresh one at each step
+    reuse = "yes" if prescribed_motion is None else "step"
+    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse})
     names, sample = _satellite_probes(plate, hub, thermal, parts.clamp, length, width)
     return Satellite(parts, thermal, sim, array.alpha, sim.system.size, names, sample, shadow)
 

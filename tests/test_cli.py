@@ -87,6 +87,7 @@ def _refused(script, *args, out):
     # was ZeroDivisionError:
     ("checks/verification", ["cantilever-moment", "--turns", "0"], "--turns"),
     ("cantilever_thermal", ["-rftc_predictor", "taylor"], "-rftc_predictor"),
+    ("cantilever_thermal", ["-rftc_jacobian_reuse", "always"], "-rftc_jacobian_reuse"),
 ])
 def test_bad_value_is_one_line_naming_the_option(tmp_path, script, args, expect):
     line = _refused(script, *args, out=tmp_path / "out")

@@ -78,12 +78,41 @@ def test_modified_newton_matches_full_newton_at_tight_tolerance():
         system.gather(system.x)
         return system.x.getArray().copy(), sim.newton, sim.stats
 
-    x_full, n_full, st_full = run(stol=1e-13, jacobian_reuse=False, floor_factor=0.0)
+    x_full, n_full, st_full = run(stol=1e-13, jacobian_reuse="no", floor_factor=0.0)
     x_mod, n_mod, st_mod = run()
     assert st_full.status == st_mod.status == "completed"
     assert n_mod.total_jacobians < n_mod.total_iterations
     assert n_full.total_jacobians == n_full.total_iterations
     assert np.abs(x_mod - x_full).max() <= 1e-9 * np.abs(x_full).max()
+
+
+def test_step_reuse_refreshes_at_each_step_and_matches_full_newton():
+    """``jacobian_reuse = "step"``: every step's solve assembles at its first iteration, later
+    iterations keep that factorization (fewer Jacobians than iterations), and the states
+    reach those of full Newton converged far below the floor (stol 1e-13) within the
+    attainable accuracy, bounded here by 1e-9 of the state."""
+    def run(stol=None, **newton):
+        sat = _satellite(True, **newton)
+        sim, system = sat.simulation, sat.simulation.system
+        if stol is not None:
+            sim.newton.snes.setTolerances(stol=stol)
+        starts = []
+        jacobian = system.jacobian
+
+        def spy(snes, *a):
+            starts.append(snes.getIterationNumber() == 0)
+            jacobian(snes, *a)
+
+        system.jacobian = spy
+        sim.run(0.0, 0.6, 0.05)
+        system.gather(system.x)
+        return system.x.getArray().copy(), sim.newton, sum(starts)
+
+    x_full, _, _ = run(stol=1e-13, jacobian_reuse="no", floor_factor=0.0)
+    x_step, n_step, at_start = run(jacobian_reuse="step")
+    assert at_start == 12                          # 0.6 s / 0.05 s: one per step
+    assert n_step.total_jacobians < n_step.total_iterations
+    assert np.abs(x_step - x_full).max() <= 1e-9 * np.abs(x_full).max()
 
 
 def test_request_refresh_assembles_the_next_iteration():

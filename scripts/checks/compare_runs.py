@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from rftc_fem import cli  # noqa: E402
+from rftc_fem.io import read_probes  # noqa: E402
 
 
 def runs(base: Path) -> dict[str, Path]:
@@ -29,12 +30,6 @@ def runs(base: Path) -> dict[str, Path]:
     if (base / "probes.csv").is_file():
         return {base.name: base / "probes.csv"}
     return {p.parent.name: p for p in sorted((base / "runs").glob("*/probes.csv"))}
-
-
-def read(path: Path) -> dict[str, np.ndarray]:
-    """probes.csv as {column: values}."""
-    d = np.genfromtxt(path, delimiter=",", names=True, deletechars="", ndmin=1)
-    return {name: np.atleast_1d(d[name]) for name in d.dtype.names}
 
 
 def compare(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> tuple[float, str, str]:
@@ -76,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append((name, "inf", "", f"only in {args.a if name in ra else args.b}"))
             bad += 1
             continue
-        d, col, remark = compare(read(ra[name]), read(rb[name]))
+        d, col, remark = compare(read_probes(ra[name]), read_probes(rb[name]))
         bad += d > args.tol
         rows.append((name, f"{d:.3g}", col, remark or ("equal" if d == 0 else "")))
     width = max(len(r[0]) for r in rows)
