@@ -45,6 +45,9 @@ from mpi4py import MPI
 from rftc_fem import cli
 from rftc_fem.analysis import Measure, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
+from rftc_fem.io import read_probes
+from rftc_fem.spacecraft import maneuver_angle
+from rftc_fem.tables import TABLE1
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -372,6 +375,13 @@ RUNS["s713_rftc_literal"] = Run("maneuver", ("--model", "rftc", "--heat-variant"
 RUNS["s713_rftc_hub_shadow"] = Run("maneuver", ("--model", "rftc", "--shadow", "on"), cost=20)
 RUNS["s711_rftc_literal"] = Run("satellite_array", ("--model", "rftc", "--heat-variant",
                                                     "literal", *T711), cost=6)
+# the attitude the maneuver ends in: the hub has turned by theta(t_b) of Eq. (54) about y, so
+# the sun falls on the array at |theta(t_b) + alpha_0| from its normal (mod 180 deg); the free
+# satellite of Sec. 7.1.1 at that incidence (claim 7.1.3-d)
+ALPHA_RELEASE = float(np.degrees(np.arccos(abs(np.cos(
+    maneuver_angle(200.0) + np.radians(TABLE1["solar_angle_deg"]))))))
+RUNS["s713_release_attitude"] = Run("satellite_array", (
+    "--model", "rftc", "--solar-angle", f"{ALPHA_RELEASE:.6g}", *T711), cost=6)
 FIGURES.append(Figure("fig16_omega", "Fig. 16: prescribed omega_y (Eq. 54)", (
     ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
 FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
@@ -398,59 +408,87 @@ def _maneuver_times() -> tuple[float, float]:
 def _rfc_ramps(h: "Histories") -> Outcome:
     t_s, t_b = _maneuver_times()
     t, w = h.xy("s713_rfc", "P.w")
+    t0, t1 = t_s + 0.5 * (t_b - 2 * t_s), t_b - t_s      # the steady half of the constant phase
+    ramp = peak(*window(t, w, 0.0, t_s))
+    _, ws = window(t, w, t0, t1)
+    steady = float(np.max(np.abs(ws - ws.mean()))) if len(ws) else float("nan")
+    ratio = steady / ramp.value if ramp.value > 0 else float("inf")
     wd = np.gradient(w, t)
-    ramp = peak(*window(t, wd, 0.0, t_s))
-    steady = peak(*window(t, wd, t_s + 0.5 * (t_b - 2 * t_s), t_b - t_s))
-    ratio = steady.value / ramp.value if ramp.value > 0 else float("inf")
-    return Outcome(f"max|dw/dt| in the steady second half of the constant phase / in the first "
-                   f"ramp = {ratio:.3g}", verdict(ratio < 0.3))
+    rate = peak(*window(t, wd, t0, t1)).value / max(peak(*window(t, wd, 0.0, t_s)).value, 1e-300)
+    return Outcome(f"vibration amplitude max|w - mean w| in the steady second half of the "
+                   f"constant phase {steady:.3g} m / max|w| in the first ramp {ramp.value:.3g} m "
+                   f"= {ratio:.3g} (in dw/dt: {rate:.3g})", verdict(ratio < 0.1))
 
 
 CLAIMS.append(Claim(
     "7.1.3-a", "Sec. 7.1.3, Fig. 18", "in the RFC model, except for the acceleration and "
     "deceleration phases of omega_y, the deflection of P maintains a small-amplitude vibration",
-    "max |dw_P/dt| in the second half of the constant-rate phase relative to the first ramp (< 0.3)",
+    "vibration amplitude of w_P in the second half of the constant-rate phase relative to the "
+    "deflection in the first ramp (< 0.1)",
     _rfc_ramps))
 
 
 def _periodic(run: str, expect: bool):
     def evaluate(h: "Histories") -> Outcome:
         t_s, t_b = _maneuver_times()
-        rev = 2 * np.pi / (np.pi / 50.0)              # one hub revolution at omega_s: 100 s
-        if QUICK:
-            rev = t_b - 2 * t_s
+        # the scene repeats after one hub revolution at omega_s (100 s; the quick runs'
+        # constant phase is shorter: half of it)
+        rev = 0.5 * (t_b - 2 * t_s) if QUICK else 2 * np.pi / (np.pi / 50.0)
         t, T1 = h.xy(run, "P.T1")
-        c = lag_correlation(t, T1, min(rev, t_b - 2 * t_s - 1e-9) * 0.5, t_s, t_b - t_s)
+        c = lag_correlation(t, T1, rev, t_s, t_b - t_s)
         var = float(np.std(window(t, T1, t_s, t_b - t_s)[1]))
-        ok = (c.value > 0.5 and var > 1.0) if expect else (var < 1.0 or c.value < 0.5)
-        return Outcome(f"T1_P: std {var:.3g} K/m in the constant phase, lag correlation "
-                       f"{c}", verdict(ok))
+        # the deflection's mean motion: w averaged over 10 s (the vibration on top of it
+        # has its own period)
+        _, w = h.xy(run, "P.w")
+        n = max(1, min(len(w), int(round(10.0 / float(np.median(np.diff(t)))))))
+        cw = lag_correlation(t, np.convolve(w, np.ones(n) / n, mode="same"), rev, t_s,
+                             t_b - t_s)
+        ok = (c.value > 0.5 and cw.value > 0.5 and var > 1.0) if expect else \
+            (var < 1.0 or c.value < 0.5)
+        return Outcome(f"T1_P: std {var:.3g} K/m in the constant phase, correlation over one "
+                       f"revolution ({rev:.3g} s) {c}; w_P averaged over 10 s: {cw}",
+                       verdict(ok))
     return evaluate
 
 
 CLAIMS.append(Claim(
     "7.1.3-b", "Sec. 7.1.3, Fig. 18", "for t < 200 s the RFTC model gives a periodic deflection "
     "and a periodic variation of the temperature gradient", "T1_P in the constant-rate phase: "
-    "varies (std > 1 K/m) and repeats with the sun's sweep (lag correlation > 0.5)",
+    "varies (std > 1 K/m), and it and w_P averaged over 10 s repeat after one hub revolution "
+    "(correlation of y(t) and y(t + 100 s) > 0.5)",
     _periodic("s713_rftc", True)))
 CLAIMS.append(Claim(
     "7.1.3-c", "Sec. 7.1.3, Fig. 18", "the deflection and the temperature gradient obtained by "
     "the RFCT model show neither periodic variation nor amplitude growing",
-    "T1_P in the constant-rate phase: constant (std < 1 K/m)", _periodic("s713_rfct", False)))
+    "T1_P in the constant-rate phase: constant (std < 1 K/m) or not repeating",
+    _periodic("s713_rfct", False)))
 
 
 def _after_release(h: "Histories") -> Outcome:
     _, t_b = _maneuver_times()
     g = h.growth("s713_rftc", "P.w", t_b + 5.0)
-    return Outcome(f"growth of the w_P amplitude after t_b: {g} 1/s",
-                   verdict(g.exceeds(0.0)))
+    measure = f"growth of the w_P amplitude after t_b: {g} 1/s"
+    if "s713_release_attitude" in h and "s711_rftc" in h:
+        at = h.growth("s713_release_attitude", "P.w", 5.0)
+        ref = h.growth("s711_rftc", "P.w", 5.0)
+        measure += (f"; the free satellite at the incidence of the final attitude, "
+                    f"{ALPHA_RELEASE:.3g} deg: {at} 1/s (at {TABLE1['solar_angle_deg']:g} deg: "
+                    f"{ref} 1/s)")
+    return Outcome(measure, verdict(g.exceeds(0.0)))
 
 
 CLAIMS.append(Claim(
     "7.1.3-d", "Sec. 7.1.3, Fig. 18", "for t > 200 s, with the release of the applied angular "
     "velocity, the amplitude of vibration obtained by the RFTC model keeps increasing slowly",
     "growth rate of the w_P cycle amplitudes after t_b + 5 s (> 2 errors above 0)",
-    _after_release))
+    _after_release,
+    reason="the maneuver ends with the hub turned by 3.5 pi (Eq. 54), the sun 25 deg off the "
+           "array's normal instead of 65 deg; the free satellite at that incidence (run "
+           "s713_release_attitude, in the measure) still grows, more slowly, so the new "
+           "incidence alone does not make the vibration decay. What differs besides: the "
+           "hub's motion stays prescribed after t_b (omega_y = 0, a clamped array), while "
+           "the free satellite's hub takes part in the motion; a hub released at t_b is not "
+           "modelled, so the cause is not settled"))
 
 
 def _phase(h: "Histories") -> Outcome:
@@ -501,8 +539,12 @@ RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), ("--pictures"
 RUNS["s72_no_thermal"] = Run("deploy_array", ("--thermal", "off"), cost=30)
 RUNS["s72_fast"] = Run("deploy_array", ("--drive", "fast"), cost=40)
 RUNS["s72_slow"] = Run("deploy_array", ("--drive", "slow"), cost=40)
+# the refined runs, the error bars of the Sec. 7.2 numbers: the half step over the whole
+# run; the finer mesh (4x the cells, the costliest run) to the drive's end t3 = 120 s, which
+# covers the claims that rest on the deployment itself (contact, first light of P)
 RUNS["s72_basic_dt"] = Run("deploy_array", ("--dt", "0.025"), ("--dt", "0.05"), cost=80)
-RUNS["s72_basic_nx8"] = Run("deploy_array", ("--nx", "8"), ("--nx", "4"), cost=80)
+RUNS["s72_basic_nx8"] = Run("deploy_array", ("--nx", "8", "--t-end", "120"),
+                            ("--nx", "4", "--t-end", "1"), cost=50)
 # the contact study of Sec. 7.2.1 over the first 60 s: STS only, and the paper's s0 read
 # literally (panel 1 stowed against the satellite face, docs/deployment.md)
 T72_STUDY = ("--t-end", "60")
@@ -540,10 +582,16 @@ FIGURES.append(Figure("fig28_drives", "Fig. 28: x and v_x of P, three drive spee
 
 def _shadow_exit(run: str, refined: tuple[str, ...] = ()):
     def evaluate(h: "Histories") -> Outcome:
-        t, T1 = h.xy(run, "P.T1")
-        level = 0.01 * float(np.max(np.abs(T1))) if len(T1) else float("nan")
-        base = first_time(t, np.abs(T1), level)
-        others = {r: first_time(*h.xy(r, "P.T1"), level) for r in refined if r in h}
+        # |T1_P| over the time all runs cover (the refined ones end with the drive)
+        t_common = min(float(h.xy(r, "P.T1")[0][-1]) for r in (run, *refined) if r in h)
+
+        def magnitude(r: str) -> tuple[np.ndarray, np.ndarray]:
+            t, T1 = window(*h.xy(r, "P.T1"), None, t_common)
+            return t, np.abs(T1)
+        t, T1 = magnitude(run)
+        level = 0.01 * float(np.max(T1)) if len(T1) else float("nan")
+        base = first_time(t, T1, level)
+        others = {r: first_time(*magnitude(r), level) for r in refined if r in h}
         tp = spread(base, others.values())
         expect, tol = 50.0, 10.0                 # the paper's "t < 50 s", +- 20 %
         runs = ", ".join(f"{r} {m.value:.3g} s" for r, m in others.items())
@@ -595,10 +643,15 @@ CLAIMS.append(Claim(
 
 
 def _final_gradients(h: "Histories") -> Outcome:
+    def spread_of(run: str) -> float:
+        vals = [abs(h[run][f"{p}.T1"][-1]) for p in "PBQ"]
+        return (max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300)
     vals = [abs(h["s72_basic"][f"{p}.T1"][-1]) for p in "PBQ"]
-    rel = (max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300)
+    rel = spread(Measure(spread_of("s72_basic"), 0.0),
+                 [Measure(spread_of("s72_basic_dt"), 0.0)] if "s72_basic_dt" in h else [])
     return Outcome(f"T1 at the end: P {vals[0]:.4g}, B {vals[1]:.4g}, Q {vals[2]:.4g} K/m "
-                   f"(spread {rel:.2g} of the mean)", verdict(rel < 0.05))
+                   f"(spread {rel} of the mean; error: the half-step run)",
+                   verdict(rel.value + rel.error < 0.05))
 
 
 CLAIMS.append(Claim(
@@ -773,24 +826,38 @@ def _expansion(h: "Histories") -> Outcome:
     th, no = h["s72_basic"], h["s72_no_thermal"]
     u, v = th["P.u"][-1], th["P.v"][-1]
     u0, v0 = no["P.u"][-1], no["P.v"][-1]
+    measure = (f"at the end: thermal u {u:.3g}, v {v:.3g} m; no thermal u {u0:.3g}, "
+               f"v {v0:.3g} m")
+    if "s72_basic_dt" in h:
+        u_dt = h["s72_basic_dt"]["P.u"][-1]
+        measure += f"; thermal u with the half step {u_dt:.3g} m"
+        if np.sign(u_dt) != np.sign(u):
+            return Outcome(measure, "not testable", "u_P at the end changes sign with the "
+                           "half step: not converged")
     ok = u > 0 and v > 0 and abs(u0) < 0.1 * abs(u) and abs(v0) < 0.1 * abs(v)
-    return Outcome(f"at the end: thermal u {u:.3g}, v {v:.3g} m; no thermal u {u0:.3g}, "
-                   f"v {v0:.3g} m", verdict(ok))
+    return Outcome(measure, verdict(ok))
 
 
 CLAIMS.append(Claim(
     "7.2.2-a", "Sec. 7.2.2, Fig. 26", "the values of u and v remain zero in the no thermal "
     "model, but eventually exhibit positive expansion in the thermal model",
-    "u_P, v_P at the end: > 0 with heat, < 10 % of that without", _expansion))
+    "u_P, v_P at the end: > 0 with heat, < 10 % of that without", _expansion,
+    reason="v: P sits at mid-width, on the scene's plane of symmetry y = w/2 (geometry, "
+           "hinges, drive and the sun along -z are all symmetric in y), so v_P = 0 up to "
+           "round-off (the measure shows ~1e-15 m) with and without heat; the paper's v must "
+           "be at another point. u: at the end u_P is a snapshot of the deployed array's "
+           "vibration (its spread over the last 50 s, ~1 mm, exceeds its mean, ~0.1 mm), and "
+           "the half-step run gives the other sign"))
 
 
 def _after_deployment_amplitude(h: "Histories") -> Outcome:
     t_end = float(h["s72_basic"]["t"][-1])
-    t3 = min(120.0, 0.5 * t_end)
-    a = peak(*window(*h.xy("s72_basic", "P.w"), t3, None))
+    t3 = 120.0 if t_end > 120.0 else 0.5 * t_end      # the drive's end (quick runs: half)
+    a = spread(peak(*window(*h.xy("s72_basic", "P.w"), t3, None)),
+               [peak(*window(*h.xy(r, "P.w"), t3, None)) for r in ("s72_basic_dt",) if r in h])
     b = peak(*window(*h.xy("s72_no_thermal", "P.w"), t3, None))
-    return Outcome(f"max|w_P| after deployment: thermal {a} m, no thermal {b} m",
-                   verdict(a.value > b.value))
+    return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m (error: the half-step run), "
+                   f"no thermal {b} m", verdict(a.value - a.error > b.value))
 
 
 CLAIMS.append(Claim(
@@ -801,19 +868,30 @@ CLAIMS.append(Claim(
 
 def _drive_amplitude(h: "Histories") -> Outcome:
     ends = {"fast": 60.0, "basic": 120.0, "slow": 180.0}
-    amps = {}
+    amps, when, T1 = {}, {}, {}
     for k, t3 in ends.items():
-        t, vx = h.xy(f"s72_{k}", "P.vx")
-        amps[k] = peak(*window(t, vx, t3, None))
+        t, vx = window(*h.xy(f"s72_{k}", "P.vx"), t3, None)
+        amps[k] = peak(t, vx)
+        when[k] = float(t[np.argmax(np.abs(vx))] - t3) if len(t) else float("nan")
+        T1[k] = float(np.interp(t3, *h.xy(f"s72_{k}", "P.T1")))
+    cold = peak(*window(*h.xy("s72_no_thermal", "P.vx"), ends["basic"], None))
     ok = amps["slow"].value > amps["basic"].value > amps["fast"].value
     return Outcome("max|v_x at P| after the drive stops: " + ", ".join(
-        f"{k} {v}" for k, v in amps.items()) + " m/s", verdict(ok))
+        f"{k} {v}" for k, v in amps.items()) + f" m/s (basic without heat {cold}), reached "
+        + ", ".join(f"{when[k]:.2g}" for k in ends) + " s after the stop; T1_P at the stop "
+        + ", ".join(f"{T1[k]:.4g}" for k in ends) + " K/m", verdict(ok))
 
 
 CLAIMS.append(Claim(
     "7.2.3-a", "Sec. 7.2.3, Fig. 28", "the thermal stress increases with decreasing drive speed, "
     "resulting in a greater amplitude of oscillation, especially when the plates are fully "
-    "deployed", "max |v_x at P| after the drive stops: slow > basic > fast", _drive_amplitude))
+    "deployed", "max |v_x at P| after the drive stops: slow > basic > fast", _drive_amplitude,
+    reason="the largest |v_x| comes within seconds of the stop in each run (the measure "
+           "gives when): it is the transient of the stop, and it grows with the drive's "
+           "speed; the thermal load at the stop is the same for the three drives (T1_P at the "
+           "stop, in the measure, within 1 %), so a slower drive does not add thermal stress "
+           "here. The panels' thermal bending amplifies the stop's transient (the basic drive "
+           "without heat, in the measure)"))
 
 
 # ## Running, drawing, checking
@@ -901,9 +979,7 @@ class Histories:
         if name not in self.done:
             raise KeyError(f"run {name} has no completed output (not run, or it failed)")
         if name not in self._cache:
-            d = np.genfromtxt(self.base / "runs" / name / "probes.csv", delimiter=",",
-                              names=True, deletechars="")
-            self._cache[name] = {k: np.atleast_1d(d[k]) for k in d.dtype.names}
+            self._cache[name] = read_probes(self.base / "runs" / name / "probes.csv")
         return self._cache[name]
 
     def summary(self, name: str) -> dict:
