@@ -823,31 +823,30 @@ CLAIMS.append(Claim(
 
 
 def _expansion(h: "Histories") -> Outcome:
-    th, no = h["s72_basic"], h["s72_no_thermal"]
-    u, v = th["P.u"][-1], th["P.v"][-1]
-    u0, v0 = no["P.u"][-1], no["P.v"][-1]
-    measure = (f"at the end: thermal u {u:.3g}, v {v:.3g} m; no thermal u {u0:.3g}, "
-               f"v {v0:.3g} m")
-    if "s72_basic_dt" in h:
-        u_dt = h["s72_basic_dt"]["P.u"][-1]
-        measure += f"; thermal u with the half step {u_dt:.3g} m"
-        if np.sign(u_dt) != np.sign(u):
-            return Outcome(measure, "not testable", "u_P at the end changes sign with the "
-                           "half step: not converged")
-    ok = u > 0 and v > 0 and abs(u0) < 0.1 * abs(u) and abs(v0) < 0.1 * abs(v)
-    return Outcome(measure, verdict(ok))
+    def tail_mean(run: str, column: str) -> Measure:
+        """Mean over the last 50 s: the deployed array's vibration averaged out."""
+        t, y = h.xy(run, column)
+        return Measure(float(np.mean(window(t, y, float(t[-1]) - 50.0, None)[1])), 0.0)
+    u = spread(tail_mean("s72_basic", "P.u"),
+               [tail_mean(r, "P.u") for r in ("s72_basic_dt",) if r in h])
+    v = spread(tail_mean("s72_basic", "P.v"),
+               [tail_mean(r, "P.v") for r in ("s72_basic_dt",) if r in h])
+    u0, v0 = tail_mean("s72_no_thermal", "P.u").value, tail_mean("s72_no_thermal", "P.v").value
+    ok = (u.value - u.error > 0 and v.value - v.error > 0 and abs(u0) < 0.1 * abs(u.value)
+          and abs(v0) < 0.1 * abs(v.value))
+    return Outcome(f"mean over the last 50 s, thermal: u {u} m, v {v} m (error: the half-step "
+                   f"run); no thermal: u {u0:.3g} m, v {v0:.3g} m", verdict(ok))
 
 
 CLAIMS.append(Claim(
     "7.2.2-a", "Sec. 7.2.2, Fig. 26", "the values of u and v remain zero in the no thermal "
     "model, but eventually exhibit positive expansion in the thermal model",
-    "u_P, v_P at the end: > 0 with heat, < 10 % of that without", _expansion,
+    "mean u_P, v_P over the last 50 s (the deployed array's vibration averaged out): > 0 with "
+    "heat beyond the error, < 10 % of that without", _expansion,
     reason="v: P sits at mid-width, on the scene's plane of symmetry y = w/2 (geometry, "
            "hinges, drive and the sun along -z are all symmetric in y), so v_P = 0 up to "
-           "round-off (the measure shows ~1e-15 m) with and without heat; the paper's v must "
-           "be at another point. u: at the end u_P is a snapshot of the deployed array's "
-           "vibration (its spread over the last 50 s, ~1 mm, exceeds its mean, ~0.1 mm), and "
-           "the half-step run gives the other sign"))
+           "round-off with and without heat (the measure); the paper's v must be at another "
+           "point. u behaves as the paper says (the measure)"))
 
 
 def _after_deployment_amplitude(h: "Histories") -> Outcome:
