@@ -540,8 +540,8 @@ RUNS["s72_no_thermal"] = Run("deploy_array", ("--thermal", "off"), cost=30)
 RUNS["s72_fast"] = Run("deploy_array", ("--drive", "fast"), cost=40)
 RUNS["s72_slow"] = Run("deploy_array", ("--drive", "slow"), cost=40)
 # the refined runs, the error bars of the Sec. 7.2 numbers: the half step over the whole
-# run; the finer mesh (4x the cells, the costliest run) to the drive's end t3 = 120 s, which
-# covers the claims that rest on the deployment itself (contact, first light of P)
+# run; the finer mesh (4x the cells) to the drive's end t3 = 120 s, which covers the claims
+# that rest on the deployment itself (contact, first light of P)
 RUNS["s72_basic_dt"] = Run("deploy_array", ("--dt", "0.025"), ("--dt", "0.05"), cost=80)
 RUNS["s72_basic_nx8"] = Run("deploy_array", ("--nx", "8", "--t-end", "120"),
                             ("--nx", "4", "--t-end", "1"), cost=50)
@@ -611,7 +611,8 @@ CLAIMS.append(Claim(
     reason="the time P is first lit depends on the mesh: the measure lists the default "
            "4 x 2 cells per panel, the half step and 8 x 2 cells, and the last differs by "
            "more than the tolerance. A finer mesh (16 x 4 per panel) is needed to decide; not "
-           "run (the 8 x 2 run is already the costliest of the paper: see the runs table). The "
+           "run (16 x 4 has 4 times the cells of 8 x 2, whose 120 s already take longer than "
+           "the default's 200 s: see the runs table). The "
            "paper's s0 read literally lights P within seconds (row 7.2-a-s0)"))
 CLAIMS.append(Claim(
     "7.2-a-s0", "Sec. 7.2, Fig. 22, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
