@@ -494,18 +494,32 @@ CLAIMS.append(Claim(
 def _phase(h: "Histories") -> Outcome:
     t_s, t_b = _maneuver_times()
     f_cut = 0.1                    # Hz: above the hub's sweep (0.01 Hz), below the array's
-    share = {m: high_frequency_fraction(*h.xy(f"s713_{m}", "P.w"), f_cut, t_s, t_b - t_s)
-             for m in ("rftc", "rfct", "rfc")}
-    ok = share["rftc"].value > share["rfct"].value and share["rftc"].value > share["rfc"].value
-    return Outcome("share of the w_P variance above 0.1 Hz in the constant phase: " +
-                   ", ".join(f"{k.upper()} {v}" for k, v in share.items()), verdict(ok))
+    parts = {}
+    for m in ("rftc", "rfct", "rfc"):
+        t, w = h.xy(f"s713_{m}", "P.w")
+        share = high_frequency_fraction(t, w, f_cut, t_s, t_b - t_s).value
+        tw, ww = window(t, w, t_s, t_b - t_s)
+        var = float(np.var(ww - np.polyval(np.polyfit(tw, ww, 1), tw))) if len(tw) > 2 else 0.0
+        parts[m] = (np.sqrt((1.0 - share) * var), np.sqrt(share * var))   # (low, high) std
+    (lo_tc, hi_tc), (lo_ct, hi_ct), (_, hi_c) = parts["rftc"], parts["rfct"], parts["rfc"]
+    ok = (min(lo_tc, hi_tc) > 0.1 * max(lo_tc, hi_tc)      # RFTC: both motions
+          and lo_ct > hi_ct                              # RFCT: low-frequency vibration
+          and hi_c < 0.1 * hi_tc)                        # RFC: no vibration
+    return Outcome("w_P in the constant phase, std below / above 0.1 Hz: " + ", ".join(
+        f"{m.upper()} {lo:.3g} / {hi:.3g} m" for m, (lo, hi) in parts.items()), verdict(ok))
 
 
 CLAIMS.append(Claim(
     "7.1.3-e", "Sec. 7.1.3, Fig. 19", "the RFTC phase diagram shows low-frequency periodic "
     "motion as well as the high-frequency thermally induced vibration, the RFCT one low-"
     "frequency thermal vibrations on the RFC motion, the RFC one a periodic motion without "
-    "vibration", "share of the w_P variance above 0.1 Hz (RFTC largest)", _phase))
+    "vibration", "w_P's standard deviation below and above 0.1 Hz (periodogram of the "
+    "detrended constant phase): RFTC both (the smaller > 10 % of the larger), RFCT more below "
+    "than above, RFC's above < 10 % of RFTC's", _phase,
+    reason="RFTC and RFC behave as the paper says; RFCT's vibration lies above 0.1 Hz, not "
+           "below, and is about as large as RFTC's (the measure). Why the "
+           "constant-flux model vibrates this much under the maneuver is not yet "
+           "investigated"))
 
 def _stress_wave(h: "Histories") -> Outcome:
     pts, _, times, vm = h.fields("s713_rftc", "von_mises_top")
