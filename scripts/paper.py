@@ -215,7 +215,7 @@ def _growth(run: str, column: str, positive: bool, t0: float | None = None,
     """Claim on the growth rate of a vibration after t0: > 0 beyond two errors (positive),
     or 0 within two errors + 1e-4 1/s; the error adds the spread over ``refined`` runs."""
     def evaluate(h: "Histories") -> Outcome:
-        g = spread(h.growth(run, column, t0), [h.growth(r, column, t0) for r in refined if r in h])
+        g = h.over(run, refined, lambda r: h.growth(r, column, t0))
         bars = f" (fit error and the spread over {', '.join(refined)})" if refined else ""
         text = f"growth of the {column} amplitude {g} 1/s{bars}"
         if positive:
@@ -569,6 +569,7 @@ RUNS["s72_face_desc"] = Run("deploy_array", ("--stowed", "face_desc", *T72_STUDY
 RUNS["s72_face_desc_sts_only"] = Run("deploy_array", ("--stowed", "face_desc", "--strs", "off",
                                                       *T72_STUDY), ("--t-end", "1"), cost=10)
 REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 numbers
+HALF_STEP_72 = ("s72_basic_dt",)                   # ... of those after the drive's end
 FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
                       pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
 FIGURES.append(Figure("fig22_gradients", "Fig. 22: T1 at P, B, Q", (
@@ -658,12 +659,14 @@ CLAIMS.append(Claim(
 
 
 def _final_gradients(h: "Histories") -> Outcome:
-    def spread_of(run: str) -> float:
-        vals = [abs(h[run][f"{p}.T1"][-1]) for p in "PBQ"]
-        return (max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300)
-    vals = [abs(h["s72_basic"][f"{p}.T1"][-1]) for p in "PBQ"]
-    rel = spread(Measure(spread_of("s72_basic"), 0.0),
-                 [Measure(spread_of("s72_basic_dt"), 0.0)] if "s72_basic_dt" in h else [])
+    def final(run: str) -> list[float]:
+        return [abs(h[run][f"{p}.T1"][-1]) for p in "PBQ"]
+
+    def spread_of(run: str) -> Measure:
+        vals = final(run)
+        return Measure((max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300), 0.0)
+    vals = final("s72_basic")
+    rel = h.over("s72_basic", HALF_STEP_72, spread_of)
     return Outcome(f"T1 at the end: P {vals[0]:.4g}, B {vals[1]:.4g}, Q {vals[2]:.4g} K/m "
                    f"(spread {rel} of the mean; error: the half-step run)",
                    verdict(rel.value + rel.error < 0.05))
@@ -677,7 +680,7 @@ CLAIMS.append(Claim(
 
 def _penetration(run: str, expect_inside: bool, refined: tuple[str, ...] = ()):
     def evaluate(h: "Histories") -> Outcome:
-        xb, xp = (spread(minimum(*h.xy(run, c)), [minimum(*h.xy(r, c)) for r in refined if r in h])
+        xb, xp = (h.over(run, refined, lambda r, c=c: minimum(*h.xy(r, c)))
                   for c in ("B.x", "P.x"))
         inside = min(xb.value, xp.value) < 1.0 - 0.01     # the satellite face is x = 1 m
         ok = inside if expect_inside else not inside
@@ -842,10 +845,8 @@ def _expansion(h: "Histories") -> Outcome:
         """Mean over the last 50 s: the deployed array's vibration averaged out."""
         t, y = h.xy(run, column)
         return Measure(float(np.mean(window(t, y, float(t[-1]) - 50.0, None)[1])), 0.0)
-    u = spread(tail_mean("s72_basic", "P.u"),
-               [tail_mean(r, "P.u") for r in ("s72_basic_dt",) if r in h])
-    v = spread(tail_mean("s72_basic", "P.v"),
-               [tail_mean(r, "P.v") for r in ("s72_basic_dt",) if r in h])
+    u, v = (h.over("s72_basic", HALF_STEP_72, lambda r, c=c: tail_mean(r, c))
+            for c in ("P.u", "P.v"))
     u0, v0 = tail_mean("s72_no_thermal", "P.u").value, tail_mean("s72_no_thermal", "P.v").value
     ok = (u.value - u.error > 0 and v.value - v.error > 0 and abs(u0) < 0.1 * abs(u.value)
           and abs(v0) < 0.1 * abs(v.value))
@@ -867,8 +868,7 @@ CLAIMS.append(Claim(
 def _after_deployment_amplitude(h: "Histories") -> Outcome:
     t_end = float(h["s72_basic"]["t"][-1])
     t3 = 120.0 if t_end > 120.0 else 0.5 * t_end      # the drive's end (quick runs: half)
-    a = spread(peak(*window(*h.xy("s72_basic", "P.w"), t3, None)),
-               [peak(*window(*h.xy(r, "P.w"), t3, None)) for r in ("s72_basic_dt",) if r in h])
+    a = h.over("s72_basic", HALF_STEP_72, lambda r: peak(*window(*h.xy(r, "P.w"), t3, None)))
     b = peak(*window(*h.xy("s72_no_thermal", "P.w"), t3, None))
     return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m (error: the half-step run), "
                    f"no thermal {b} m", verdict(a.value - a.error > b.value))
@@ -1033,6 +1033,12 @@ class Histories:
 
     def mean(self, name: str, column: str, t0: float | None = None) -> Measure:
         return mean(*self.xy(name, column), t0)
+
+    def over(self, name: str, refined: tuple[str, ...],
+             measure: Callable[[str], Measure]) -> Measure:
+        """``measure`` of run ``name``, its error widened to the largest difference to the
+        refined runs that completed."""
+        return spread(measure(name), [measure(r) for r in refined if r in self])
 
 
 def draw(fig: Figure, h: Histories, base: Path) -> str:

@@ -36,8 +36,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 MODES = ("no", "step", "yes")
 
-# scene -> (script, arguments, t_end, quick t_end); --dt is the script's default, halved for
-# the reference
+# scene -> (script, arguments, t_end, quick t_end)
 SCENES = {
     "deployment": ("deploy_array.py", ["--pictures", "--write-every", "100000"], 40.0, 8.0),
     "deployment, no heat": ("deploy_array.py", ["--thermal", "off", "--pictures",
@@ -49,7 +48,7 @@ SCENES = {
                                                           "--pictures", "--write-every",
                                                           "100000"], 40.0, 5.0),
 }
-DT = {"deploy_array.py": 0.05, "maneuver.py": 0.05, "satellite_array.py": 0.05}
+DT = 0.05  # every scene script's default --dt; halved for the reference
 
 
 def run(script: str, args: list[str], out: Path, t_end: float, dt: float, mode: str) -> dict:
@@ -96,11 +95,10 @@ def main() -> None:
     for label in args.scenes:
         script, sargs, t_end, t_quick = SCENES[label]
         t_end = t_quick if args.quick else t_end
-        dt = DT[script]
         slug = label.replace(" ", "_").replace(",", "")
-        run(script, sargs, out / f"{slug}_warmup", min(t_end, 0.5), dt, "no")  # JIT
-        runs = {m: run(script, sargs, out / f"{slug}_{m}", t_end, dt, m) for m in MODES}
-        half = run(script, sargs, out / f"{slug}_half_step", t_end, 0.5 * dt, "no")
+        run(script, sargs, out / f"{slug}_warmup", min(t_end, 0.5), DT, "no")  # JIT
+        runs = {m: run(script, sargs, out / f"{slug}_{m}", t_end, DT, m) for m in MODES}
+        half = run(script, sargs, out / f"{slug}_half_step", t_end, 0.5 * DT, "no")
         full = runs["no"]
         time_err, time_probe = deviation(full["probes"], half["probes"])
         for m, r in runs.items():
