@@ -20,7 +20,8 @@ Every object with state implements :class:`Stateful`. Layout on disk::
 
 Each rank writes its own part of the distributed arrays (ghosts included), so a restart
 needs the same number of ranks; the header also records the time, the step, the code
-version and the run's arguments, which a restart must repeat. A checkpoint is written into a
+version and the run's arguments, which a restart must repeat (its PETSc options may differ:
+another Newton strategy or tolerance continues the same model, with a warning). A checkpoint is written into a
 temporary directory that is renamed into place and only then named in ``latest``: a run
 killed while writing leaves the previous checkpoint loadable.
 """
@@ -302,9 +303,16 @@ def load(directory: Path, comm: MPI.Comm = MPI.COMM_WORLD) -> Checkpoint:
     return Checkpoint(path, header, arrays)
 
 
-def check_arguments(ck: Checkpoint, arguments: dict) -> None:
-    """Refuse a restart whose arguments differ from the checkpointed run's (one line)."""
-    saved = ck.header.get("arguments", {})
+def check_arguments(ck: Checkpoint, arguments: dict) -> list[str]:
+    """Refuse a restart whose arguments differ from the checkpointed run's (one line); the
+    PETSc options (solver settings: Newton strategy, tolerances, factorization) may differ,
+    which the returned list names (the restart then continues the same model with another
+    solver, equal to the uninterrupted run only within the solver's tolerance)."""
+    saved = dict(ck.header.get("arguments", {}))
+    arguments = dict(arguments)
+    old, new = saved.pop("petsc", {}), arguments.pop("petsc", {})
+    solver = [f"-{k} {new.get(k, '(unset)')} (checkpoint: {old.get(k, '(unset)')})"
+              for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
     diff = sorted(k for k in set(saved) | set(arguments) if saved.get(k) != arguments.get(k))
     if diff:
         shown = ", ".join(f"{k} = {arguments.get(k)!r} (checkpoint: {saved.get(k)!r})"
@@ -312,6 +320,7 @@ def check_arguments(ck: Checkpoint, arguments: dict) -> None:
         more = f" and {len(diff) - 3} more" if len(diff) > 3 else ""
         raise CheckpointError(f"--restart {ck.path}: arguments differ from the checkpointed "
                               f"run: {shown}{more}")
+    return solver
 
 
 def restore(parts: dict[str, Stateful], ck: Checkpoint, caller: Sequence[str] = ()) -> None:

@@ -211,10 +211,11 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     # the satellite's shadow on the panels (c_s of Eq. 36)
     shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))])) \
         if thermal_on and shadowing else None
-    # modified Newton as measured to keep the probes (docs/benchmarks.md, "Newton strategy"):
-    # the mechanics alone keep a Jacobian across steps; contact and heat take a fresh one at
-    # each step (the active set and the shadow change between steps)
-    reuse = "yes" if contact_term is None and model == "rfc" else "step"
+    # Newton's strategy as measured over the whole deployment (docs/benchmarks.md, "Newton
+    # strategy"): contact or heat take a fresh Jacobian at each step (their active set and
+    # shadow change between steps); the mechanics alone full Newton, since in the last phase
+    # (the straight array held at its length) a kept Jacobian costs more iterations than it saves
+    reuse = "no" if contact_term is None and model == "rfc" else "step"
     sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse})
     names, sample = _probes(geo, panels, alphas, thermals if thermal_on else [], hinges,
                             wires, drv, contact_term)

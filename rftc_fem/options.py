@@ -82,13 +82,21 @@ def add_plate_arguments(p: argparse.ArgumentParser, nx: int, ny: int) -> None:
     g.add_argument("--ny", type=cli.count, default=ny, help="elements across the width")
     g.add_argument("--model", choices=("linear", "nonlinear"), default="nonlinear",
                    help="plate model (small-deformation or ANCF Kirchhoff)")
-    g.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
-                   help="generalized-alpha rho_inf")
-    g.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
-    g.add_argument("--variant", choices=VARIANTS, default="galerkin",
-                   help="through-thickness weighting of the T1 equation")
-    g.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE)
+    add_integration_arguments(g)
     g.add_argument("--coupling", choices=COUPLINGS, default="monolithic")
+
+
+def add_integration_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The time integrators and the heat model's discretisation, in every scene:
+    generalized-alpha rho_inf (Eqs. 56-59), the theta-method's theta, the T1 equation
+    (Eq. 47 Galerkin-weighted or literally) and the space of [T0, T1]."""
+    p.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
+                   help="generalized-alpha rho_inf")
+    p.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
+    p.add_argument("--heat-variant", choices=VARIANTS, default="galerkin",
+                   help="T1 equation: galerkin (z-weighted) or literal (Eq. 47, b1 = 0)")
+    p.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE,
+                   help="space of [T0, T1]")
 
 
 def add_flux_arguments(p: argparse.ArgumentParser) -> None:
@@ -102,9 +110,14 @@ def add_flux_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--incidence", type=cli.finite, help="alpha_0 (degrees); default from --flux")
     g.add_argument("--thermal-model", choices=("rfct", "rftc", "rfc"),
                    help="default from --flux")
-    g.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
-                   help="direction of the rays' in-plane component (degrees from +x); "
-                        "0 feeds the vibration, 180 damps it")
+    add_sun_azimuth_argument(g, "0 feeds the vibration, 180 damps it")
+
+
+def add_sun_azimuth_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup,
+                             meaning: str) -> None:
+    """--sun-azimuth (Sun.azimuth in degrees); ``meaning``: what 0 means in the scene."""
+    p.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
+                   help=f"direction of the rays' in-plane component (degrees from +x; {meaning})")
 
 
 def apply_flux(args: argparse.Namespace) -> None:
@@ -125,22 +138,14 @@ def add_satellite_arguments(p: argparse.ArgumentParser) -> None:
     add_material_arguments(p, d, faces="both")
     p.add_argument("--nx", type=cli.count, default=16, help="elements along the length")
     p.add_argument("--ny", type=cli.count, default=2, help="elements across the width")
-    p.add_argument("--rho-inf", type=cli.unit_interval, default=0.6,
-                   help="generalized-alpha rho_inf")
+    add_integration_arguments(p)
     p.add_argument("--write-every", type=cli.count, default=10, help="XDMF every N steps")
     p.add_argument("--pictures", type=cli.nonnegative, nargs="*", default=None,
                    help="times (s) of PNG pictures of the deformed system (no value: none)")
-    p.add_argument("--sun-azimuth", type=cli.finite, default=0.0,
-                   help="direction of the rays' in-plane component (deg from +x; 0: the sun "
-                        "stands over the hub side)")
+    add_sun_azimuth_argument(p, "0: the sun stands over the hub side")
     p.add_argument("--shadow", choices=("on", "off"), default="off",
                    help="shadows of the other bodies on the plates (c_s, Eq. 36); the hub's covers "
                         "the array's root x < 1 + tan(a0) m when the sun stands over the hub side")
-    p.add_argument("--heat-variant", choices=VARIANTS, default="galerkin",
-                   help="T1 equation: galerkin (z-weighted) or literal (Eq. 47, b1 = 0)")
-    p.add_argument("--theta", type=cli.unit_interval, default=0.5, help="theta-method theta")
-    p.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE,
-                   help="space of [T0, T1]")
     p.add_argument("--hub-mass", type=cli.positive, default=d["hub_mass"], help="hub mass (kg)")
     p.add_argument("--hub-inertia", type=cli.positive, nargs=3, default=list(d["hub_inertia"]),
                    metavar=("JX", "JY", "JZ"), help="hub inertia in its frame (kg m^2)")

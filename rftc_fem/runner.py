@@ -139,7 +139,10 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
     stateful = checkpoint.holders(sim) if opts.every or opts.restart else {}
     ck = checkpoint.load(opts.restart, comm) if opts.restart is not None else None
     if ck is not None:  # refused before anything is written
-        checkpoint.check_arguments(ck, opts.arguments)
+        solver = checkpoint.check_arguments(ck, opts.arguments)
+        if solver:
+            log.warning("restart with other solver options than the checkpoint's: %s",
+                        "; ".join(solver))
         if not t_end > ck.header["t"]:
             raise checkpoint.CheckpointError(
                 f"--restart {ck.path}: the checkpoint is at t = {ck.header['t']:.6g} s, "

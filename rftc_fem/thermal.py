@@ -298,13 +298,16 @@ COUPLINGS = ("monolithic", "staggered")
 
 
 def thermal_simulation(plate: Plate, thermal: ThermalPlate, bcs, rho_inf: float = 0.6,
-                       coupling: str = "monolithic", gravity=None, prefix: str = "rftc_"):
+                       coupling: str = "monolithic", gravity=None, prefix: str = "rftc_",
+                       jacobian_reuse: str = "no"):
     """(simulation, generalized-alpha state, dofs) of a plate with its heat model, starting
     from rest with the consistent initial acceleration.
 
     ``coupling="monolithic"``: one SNES solve per step for [r, T] with the exact coupled
     Jacobian (Eq. 69); ``"staggered"``: heat with r_n, then mechanics (``staggered_simulation``).
-    The RFC model (no temperatures) has the plate alone.
+    The RFC model (no temperatures) has the plate alone. ``jacobian_reuse``: the monolithic
+    solve's Newton strategy (rftc_fem/newton.py; the command line's
+    ``-<prefix>jacobian_reuse`` wins).
     """
     if coupling not in COUPLINGS:
         raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
@@ -316,5 +319,6 @@ def thermal_simulation(plate: Plate, thermal: ThermalPlate, bcs, rho_inf: float 
         return staggered_simulation(plate, thermal, alpha, bcs, gravity, prefix), alpha, dofs
     scene.add(thermal)
     scene.fix(*bcs)
-    return scene.finalize(prefix=prefix), alpha, dofs
+    return scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": jacobian_reuse}), \
+        alpha, dofs
 

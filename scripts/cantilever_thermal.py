@@ -55,14 +55,15 @@ def main(args: argparse.Namespace) -> dict:
     # ## Heat model: constant incidence (RFCT) or the deformed normal (RFTC)
     sun = Sun(args.q_t, np.deg2rad(args.incidence), np.deg2rad(args.sun_azimuth))
     thermal = ThermalPlate(plate, thermal_material(args), model=args.thermal_model, sun=sun,
-                           space=args.temperature_space, variant=args.variant,
+                           space=args.temperature_space, variant=args.heat_variant,
                            theta=args.theta, prescribed_bottom=args.q_bottom,
                            ambient_temperature=args.ambient_temperature)
 
     # ## Clamp along x = 0; monolithic (or staggered) generalized-alpha + theta-method
     clamp = plate.fix(plate.vertices_where(lambda x: np.isclose(x[0], 0.0)))
+    # (a Jacobian kept across steps: 2-7x faster at equal probes, docs/benchmarks.md)
     sim, alpha, dofs = thermal_simulation(plate, thermal, [clamp], rho_inf=args.rho_inf,
-                                          coupling=args.coupling)
+                                          coupling=args.coupling, jacobian_reuse="yes")
 
     # ## Probe P at the free corner, outputs
     probes = PlateProbes(plate.mesh, {"P": (L, W)},
@@ -75,7 +76,7 @@ def main(args: argparse.Namespace) -> dict:
               [Plot("deflection.png", ["P.w"], f"Deflection at P, {args.model} model, "
                     f"{args.flux} flux", ["w at P (m)"])],
         switches={"model": args.model, "flux": args.flux, "thermal_model": args.thermal_model,
-                  "heat_variant": args.variant, "temperature_space": args.temperature_space,
+                  "heat_variant": args.heat_variant, "temperature_space": args.temperature_space,
                   "coupling": args.coupling, "nx": args.nx, "ny": args.ny, "q_t": args.q_t,
                   "incidence_deg": args.incidence, "sun_azimuth_deg": args.sun_azimuth,
                   "sun_direction": sun.direction, "rho_inf": args.rho_inf,

@@ -49,15 +49,16 @@ def main(args: argparse.Namespace) -> dict:
     # ## Heat model: q+ = q_T cos(alpha_0), constant incidence (RFCT) unless --flux coupled
     thermal = ThermalPlate(plate, thermal_material(args), model=args.thermal_model,
                            sun=Sun(args.q_t, np.deg2rad(args.incidence)),
-                           space=args.temperature_space, variant=args.variant,
+                           space=args.temperature_space, variant=args.heat_variant,
                            theta=args.theta, prescribed_bottom=args.q_bottom,
                            ambient_temperature=args.ambient_temperature)
 
     # ## Clamps on the two short sides: r, r_x, r_y, r_xy held
     clamp = plate.fix(plate.vertices_where(
         lambda x: np.isclose(x[0], 0.0) | np.isclose(x[0], L)))
+    # (a Jacobian kept across steps: 2-7x faster at equal probes, docs/benchmarks.md)
     sim, alpha, dofs = thermal_simulation(plate, thermal, [clamp], rho_inf=args.rho_inf,
-                                          coupling=args.coupling)
+                                          coupling=args.coupling, jacobian_reuse="yes")
 
     # ## Probe P at the centre, outputs
     probes = PlateProbes(plate.mesh, {"P": (0.5 * L, 0.5 * W)},
@@ -70,7 +71,7 @@ def main(args: argparse.Namespace) -> dict:
               [Plot("deflection.png", ["P.w"], f"Deflection at P, {args.model} model (Fig. 8)",
                     ["w at P (m)"])],
         switches={"model": args.model, "thermal_model": args.thermal_model,
-                  "heat_variant": args.variant, "temperature_space": args.temperature_space,
+                  "heat_variant": args.heat_variant, "temperature_space": args.temperature_space,
                   "coupling": args.coupling, "nx": args.nx, "ny": args.ny, "q_t": args.q_t,
                   "incidence_deg": args.incidence, "rho_inf": args.rho_inf,
                   "theta": args.theta})
@@ -82,7 +83,7 @@ def main(args: argparse.Namespace) -> dict:
         tau = m.rho * th.specific_heat * m.thickness**2 / (12.0 * th.conductivity)
         T0_ref = (q_top + args.q_bottom) * t / (m.rho * th.specific_heat * m.thickness)
         T1_ref = (q_top - args.q_bottom) / (2.0 * th.conductivity)
-        if args.variant == "galerkin":
+        if args.heat_variant == "galerkin":
             T1_ref *= 1.0 - np.exp(-t / tau)
         final = {name: values[-1] for name, values in d.items()}
         return {"checks": {"T0_over_closed_form": final.get("P.T0", np.nan) / T0_ref,

@@ -158,7 +158,7 @@ RUNS["s62_constant_nonlinear"] = Run("cantilever_thermal", ("--flux", "constant"
                                                            "nonlinear"))
 RUNS["s62_coupled"] = Run("cantilever_thermal", ("--flux", "coupled", "--model", "linear"))
 RUNS["s62_coupled_literal"] = Run("cantilever_thermal", ("--flux", "coupled", "--model", "linear",
-                                                        "--variant", "literal"))
+                                                        "--heat-variant", "literal"))
 FIGURES.append(Figure("fig10_linear_nonlinear", "Fig. 10: cantilever, constant flux: T1 and w at P", (
     ("T1 at P (K/m)", (Curve("s62_constant_linear", "P.T1", "linear"),
                        Curve("s62_constant_nonlinear", "P.T1", "nonlinear", "--"))),

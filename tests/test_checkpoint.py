@@ -257,3 +257,17 @@ def test_wall_time_schedule_follows_the_clock(tmp_path):
     assert writer.due(1)
     every = checkpoint.Writer(tmp_path, checkpoint.Schedule(steps=3), {})
     assert [every.due(n) for n in range(1, 7)] == [False, False, True, False, False, True]
+
+
+def test_restart_may_change_solver_options_but_not_the_model(tmp_path):
+    """check_arguments: another PETSc option (Newton strategy) is returned as a difference to
+    warn about; another model argument is refused with a line naming it."""
+    saved = {"theta0": 2.0, "petsc": {"rftc_snes_rtol": "1e-10"}}
+    ck = checkpoint.Checkpoint(tmp_path, {"arguments": saved}, {})
+    same = checkpoint.check_arguments(ck, {"theta0": 2.0, "petsc": {"rftc_snes_rtol": "1e-10"}})
+    assert same == []
+    solver = checkpoint.check_arguments(
+        ck, {"theta0": 2.0, "petsc": {"rftc_snes_rtol": "1e-10", "rftc_jacobian_reuse": "no"}})
+    assert solver == ["-rftc_jacobian_reuse no (checkpoint: (unset))"]
+    with pytest.raises(checkpoint.CheckpointError, match="theta0 = 3.0"):
+        checkpoint.check_arguments(ck, {"theta0": 3.0, "petsc": {"rftc_snes_rtol": "1e-10"}})

@@ -36,19 +36,32 @@ ROOT = Path(__file__).resolve().parents[2]
 SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 MODES = ("no", "step", "yes")
 
-# scene -> (script, arguments, t_end, quick t_end)
+# scene -> (script, arguments, its default --dt (halved for the reference), t_end, quick
+# t_end). The Sec. 6 plates are smooth over their whole run (no contact, no mechanism), so a
+# part of it represents them; the deployment's part must include its last phase (the straight
+# array held at its length, where Newton takes most iterations): to 130 s
 SCENES = {
-    "deployment": ("deploy_array.py", ["--pictures", "--write-every", "100000"], 40.0, 8.0),
+    "plate 6.1 nonlinear": ("clamped_plate_thermal.py", ["--model", "nonlinear"], 0.01, 3.0, 0.2),
+    "plate 6.1 linear": ("clamped_plate_thermal.py", ["--model", "linear"], 0.01, 3.0, 0.2),
+    "cantilever 6.2 nonlinear": ("cantilever_thermal.py", ["--flux", "constant", "--model",
+                                                           "nonlinear"], 0.02, 30.0, 2.0),
+    "cantilever 6.2 coupled": ("cantilever_thermal.py", ["--flux", "coupled", "--model",
+                                                         "linear"], 0.02, 30.0, 2.0),
+    "deployment": ("deploy_array.py", ["--pictures", "--write-every", "100000"], 0.05,
+                   130.0, 8.0),
     "deployment, no heat": ("deploy_array.py", ["--thermal", "off", "--pictures",
-                                                "--write-every", "100000"], 60.0, 8.0),
-    "maneuver RFTC": ("maneuver.py", ["--model", "rftc", "--write-every", "100000"], 60.0, 5.0),
+                                                "--write-every", "100000"], 0.05, 130.0, 8.0),
+    "deployment, mechanics only": ("deploy_array.py", ["--thermal", "off", "--contact", "off",
+                                                       "--pictures", "--write-every", "100000"],
+                                   0.05, 130.0, 8.0),
+    "maneuver RFTC": ("maneuver.py", ["--model", "rftc", "--write-every", "100000"], 0.05,
+                      60.0, 5.0),
     "satellite RFTC": ("satellite_array.py", ["--model", "rftc", "--pictures",
-                                              "--write-every", "100000"], 40.0, 5.0),
+                                              "--write-every", "100000"], 0.05, 40.0, 5.0),
     "satellite RFTC, hub shadow": ("satellite_array.py", ["--model", "rftc", "--shadow", "on",
                                                           "--pictures", "--write-every",
-                                                          "100000"], 40.0, 5.0),
+                                                          "100000"], 0.05, 40.0, 5.0),
 }
-DT = 0.05  # every scene script's default --dt; halved for the reference
 
 
 def run(script: str, args: list[str], out: Path, t_end: float, dt: float, mode: str) -> dict:
@@ -93,12 +106,12 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for label in args.scenes:
-        script, sargs, t_end, t_quick = SCENES[label]
+        script, sargs, dt, t_end, t_quick = SCENES[label]
         t_end = t_quick if args.quick else t_end
         slug = label.replace(" ", "_").replace(",", "")
-        run(script, sargs, out / f"{slug}_warmup", min(t_end, 0.5), DT, "no")  # JIT
-        runs = {m: run(script, sargs, out / f"{slug}_{m}", t_end, DT, m) for m in MODES}
-        half = run(script, sargs, out / f"{slug}_half_step", t_end, 0.5 * DT, "no")
+        run(script, sargs, out / f"{slug}_warmup", min(t_end, 0.5), dt, "no")  # JIT
+        runs = {m: run(script, sargs, out / f"{slug}_{m}", t_end, dt, m) for m in MODES}
+        half = run(script, sargs, out / f"{slug}_half_step", t_end, 0.5 * dt, "no")
         full = runs["no"]
         time_err, time_probe = deviation(full["probes"], half["probes"])
         for m, r in runs.items():

@@ -44,7 +44,7 @@ def _scene(args):
     plate = build_plate(comm, args)
     sun = Sun(args.q_t, np.deg2rad(args.incidence), np.deg2rad(args.sun_azimuth))
     thermal = ThermalPlate(plate, thermal_material(args), model=args.thermal_model, sun=sun,
-                           space=args.temperature_space, variant=args.variant,
+                           space=args.temperature_space, variant=args.heat_variant,
                            theta=args.theta)
     clamp = plate.fix(plate.vertices_where(lambda x: np.isclose(x[0], 0.0)))
     probe = PlateProbes(plate.mesh, {"P": (args.length, args.width)},
