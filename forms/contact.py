@@ -91,7 +91,7 @@ _NET = np.einsum("ai,bi->abi", _H2B[:, _IXI], _H2B[:, _IETA]).reshape(16, 16)
 def control_net(q):
     """The 16 Bézier control points (..., 16, 3) of BFS patches q (..., 16, 3): each bicubic
     patch lies in their convex hull, so their bounding box bounds the patch."""
-    return np.einsum("ki,...ic->...kc", _NET, q)
+    return np.matmul(_NET, q)
 
 
 def surface(basis, q):

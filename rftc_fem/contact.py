@@ -627,6 +627,15 @@ class _PairBase:
         return [(pts.rows[k], pts.rows[k], Jm[k]) for k in range(n)]
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of (n, 3) rows (np.cross's arithmetic, without its per-call overhead)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 class _STSPair(_PairBase):
     """Slave plate Gauss points against the deformed bicubic surface of a master plate.
 
@@ -676,17 +685,23 @@ class _STSPair(_PairBase):
         hence the patch, so this never exceeds the distance to the patch (and is tight for
         a flat cell at any inclination)."""
         net = law_forms.control_net(qm_all)                            # (Nc, 16, 3)
-        c = net.mean(axis=1)
+        c = net.sum(axis=1) * (1.0 / 16.0)
         e1, e2 = net[:, 12] - net[:, 0], net[:, 3] - net[:, 0]         # corner to corner
-        n = np.cross(e1, e2)
-        ok = (np.linalg.norm(n, axis=1) > 0) & (np.linalg.norm(e1, axis=1) > 0)
-        R = np.broadcast_to(np.eye(3), (len(net), 3, 3)).copy()         # rows: box axes
-        t1 = e1[ok] / np.linalg.norm(e1[ok], axis=1)[:, None]
-        nn = n[ok] / np.linalg.norm(n[ok], axis=1)[:, None]
-        R[ok] = np.stack([t1, np.cross(nn, t1), nn], axis=1)
-        local = np.einsum("cij,ckj->cki", R, net - c[:, None])
+        n = _cross(e1, e2)
+        len_n, len_e1 = np.sqrt((n * n).sum(axis=1)), np.sqrt((e1 * e1).sum(axis=1))
+        R = np.zeros((len(net), 3, 3))                                 # rows: box axes
+        R[:, 0], R[:, 1], R[:, 2] = np.eye(3)
+        ok = (len_n > 0) & (len_e1 > 0)
+        if ok.all():
+            t1, nn = e1 / len_e1[:, None], n / len_n[:, None]
+            R[:, 0], R[:, 1], R[:, 2] = t1, _cross(nn, t1), nn
+        elif ok.any():
+            t1, nn = e1[ok] / len_e1[ok, None], n[ok] / len_n[ok, None]
+            R[ok, 0], R[ok, 1], R[ok, 2] = t1, _cross(nn, t1), nn
+        Rt = R.transpose(0, 2, 1)
+        local = np.matmul(net - c[:, None], Rt)                         # (Nc, 16, 3)
         lo, hi = local.min(axis=1), local.max(axis=1)
-        x = np.einsum("cij,pcj->pci", R, r_s[:, None] - c[None])
+        x = np.matmul((r_s[:, None] - c[None]).transpose(1, 0, 2), Rt).transpose(1, 0, 2)
         d = np.maximum(np.maximum(lo[None] - x, x - hi[None]), 0.0)
         return np.sqrt(np.einsum("pck,pck->pc", d, d))
 

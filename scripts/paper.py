@@ -13,10 +13,11 @@
 #
 # Runs are independent processes, one serial run per core: the scenes have 650-1200 unknowns,
 # far too few to gain from several ranks per run, so the cores are used by running scenes side
-# by side. On one machine `--jobs N` (default: the number of cores) runs N at a time; under
-# `mpirun -n N` the communicator is split into N groups of one rank, and each rank runs its
-# share of the runs (longest first, the same assignment on every rank), then rank 0 draws the
-# figures and checks the claims. A run is reused when its command, the library's and its
+# by side. On one machine `--jobs N` (default: the number of cores) runs N at a time from a
+# queue, longest first (a core that is free takes the next run); under `mpirun -n N` the
+# communicator is split into N groups of one rank, and each rank runs its share of the runs
+# (assigned longest first to the least loaded rank by each run's expected cost, the same
+# assignment on every rank, no messages), then rank 0 draws the figures and checks the claims. A run is reused when its command, the library's and its
 # script's code and the DOLFINx version are unchanged (`OUT/runs/NAME/paper_key.txt`) and it
 # completed.
 #
@@ -1204,12 +1205,11 @@ def main(argv: list[str] | None = None) -> dict:
         records = [execute(n, RUNS[n], base, args.quick) for n in mine]
         group.Free()
         records = [r for rs in comm.allgather(records) for r in rs]
-    else:
-        plan = schedule(names, args.jobs)
+    else:                                     # a queue, longest first: a free core takes the next
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = [pool.submit(lambda ns: [execute(n, RUNS[n], base, args.quick) for n in ns],
-                                   ns) for ns in plan]
-            records = [r for f in futures for r in f.result()]
+            futures = [pool.submit(execute, n, RUNS[n], base, args.quick)
+                       for n in sorted(names, key=lambda n: (-RUNS[n].cost, n))]
+            records = [f.result() for f in futures]
     wall = time.perf_counter() - start
     if comm.rank != 0:
         return {"status": "completed"}
