@@ -145,6 +145,7 @@ class NewtonSolver:
         self._abs_b = system.A.createVecLeft()
         self._have_jacobian = False   # a factorized Jacobian exists (kept across solves)
         self._refresh = True          # the next Jacobian request assembles
+        self._rescale = True          # ... and re-estimates the round-off floor
         self._fresh = False           # the Jacobian used in this iteration is the current one
         self._stale_used = False      # this solve used a kept Jacobian
         self._rate = 0.0              # last contraction rate ||F_k|| / ||F_{k-1}||
@@ -165,8 +166,9 @@ class NewtonSolver:
 
     def request_refresh(self) -> None:
         """Assemble and factorize a fresh Jacobian at the next Newton iteration (call when
-        the system changed discontinuously: step size, contact active set, ...)."""
-        self._refresh = True
+        the system changed discontinuously: step size, contact active set, ...); the
+        round-off floor is estimated again with it."""
+        self._refresh = self._rescale = True
 
     def _rebind(self, A: PETSc.Mat) -> None:
         """The system rebuilt its matrix (a new pattern): SNES assembles and factorizes that
@@ -183,12 +185,14 @@ class NewtonSolver:
             return
         self.system.jacobian(snes, x, J, P)
         # the floor's scale changes slowly (the state) or with a refresh request (the step
-        # size): re-estimated then, and every FLOOR_EVERY-th Jacobian
-        if self._refresh or self._floor_age % FLOOR_EVERY == 0:
+        # size): re-estimated then, and every FLOOR_EVERY-th Jacobian (not at each step's
+        # fresh Jacobian of the "step" mode)
+        if self._rescale or self._floor_age % FLOOR_EVERY == 0:
             self.floor = self._round_off_floor(x, self.system.A)
             self._floor_age = 0
         self._floor_age += 1
         self._have_jacobian, self._refresh, self._fresh = True, False, True
+        self._rescale = False
         self._jacs += 1
 
     def _worth_refreshing(self, its: int) -> bool:
@@ -281,7 +285,7 @@ class NewtonSolver:
         if converged:
             system.scatter(system.x)
         else:
-            self._refresh = True  # the caller retries with another step: a fresh Jacobian
+            self._refresh = self._rescale = True  # the caller retries with another step
         return NewtonReport(converged, its, _REASONS.get(reason, str(reason)), hist, self._jacs)
 
     def _snes_solve(self) -> tuple[int, int, list[float]]:
