@@ -550,8 +550,8 @@ CLAIMS.append(Claim(
 
 # ## Sec. 7.2: deployment of the array (Figs. 20-28)
 RUNS["s72_basic"] = Run("deploy_array", (), ("--pictures", "0.5", "1"), cost=40)
-RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), ("--pictures", "1"), cost=25)
-RUNS["s72_no_thermal"] = Run("deploy_array", ("--thermal", "off"), cost=30)
+RUNS["s72_no_contact"] = Run("deploy_array", ("--contact", "off"), ("--pictures", "1"), cost=45)
+RUNS["s72_no_thermal"] = Run("deploy_array", ("--thermal", "off"), cost=40)
 RUNS["s72_fast"] = Run("deploy_array", ("--drive", "fast"), cost=40)
 RUNS["s72_slow"] = Run("deploy_array", ("--drive", "slow"), cost=40)
 # the refined runs, the error bars of the Sec. 7.2 numbers: the half step over the whole
