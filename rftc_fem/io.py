@@ -9,7 +9,7 @@ import json
 import logging
 import os
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import h5py
 import numpy as np
@@ -296,14 +296,16 @@ class FieldsXDMF:
         os.replace(tmp, self.path)
 
 
-def plot_probes(csv_path: Path, out_png: Path, columns: Sequence[str], title: str = "",
-                ylabels: Sequence[str] | None = None, stopped_at: float | None = None) -> None:
-    """One subplot per probe column against t (rank-0 helper); ``stopped_at``: the time a
-    run that did not reach its end stopped, said in the title."""
+def plot_probes(history: Mapping[str, np.ndarray], out_png: Path, columns: Sequence[str],
+                title: str = "", ylabels: Sequence[str] | None = None,
+                stopped_at: float | None = None) -> None:
+    """One subplot per probe column of ``history`` ({"t" or probe name: values}, as
+    :func:`read_probes` or a run returns it) against t (rank-0 helper); ``stopped_at``: the
+    time a run that did not reach its end stopped, said in the title."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    data = np.atleast_1d(np.genfromtxt(csv_path, delimiter=",", names=True, deletechars=""))
+    data = history
     n = len(columns)
     fig, axes = plt.subplots(n, 1, figsize=(7, 2.4 * n), sharex=True, squeeze=False)
     for ax, col, lab in zip(axes[:, 0], columns, ylabels or columns):

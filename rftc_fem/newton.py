@@ -71,8 +71,6 @@ _EPS = float(np.finfo(float).eps)
 
 def check_reuse(value) -> str:
     """The :data:`REUSE_MODES` entry of ``value`` (also a bool or 0/1: no/yes), else ValueError."""
-    if isinstance(value, (bool, int, np.integer)) and value in (0, 1):
-        return "yes" if value else "no"
     text = str(value).strip().lower()
     mode = {"0": "no", "false": "no", "1": "yes", "true": "yes"}.get(text, text)
     if mode not in REUSE_MODES:

@@ -252,6 +252,6 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
         stopped = None if stats.status == "completed" else stats.t
         if comm.rank == 0 and csv.rows:
             for p in output.plots:
-                io.plot_probes(out / "probes.csv", out / p.filename, p.columns, p.title,
-                               p.ylabels, stopped_at=stopped)
+                io.plot_probes(history, out / p.filename, p.columns, p.title, p.ylabels,
+                               stopped_at=stopped)
     return Run(comm.bcast(summary, root=0), comm.bcast(history, root=0))

@@ -312,11 +312,10 @@ def test_summary_is_strict_json_written_atomically(tmp_path):
 
 def test_plot_of_a_stopped_run_says_so(tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
-    (tmp_path / "probes.csv").write_text("t,P.w\n0.0,0.0\n0.1,1.0\n")
+    history = {"t": np.array([0.0, 0.1]), "P.w": np.array([0.0, 1.0])}
     figures = []
     monkeypatch.setattr(plt, "close", figures.append)
-    io.plot_probes(tmp_path / "probes.csv", tmp_path / "a.png", ["P.w"], "Plate")
-    io.plot_probes(tmp_path / "probes.csv", tmp_path / "b.png", ["P.w"], "Plate",
-                   stopped_at=0.1)
+    io.plot_probes(history, tmp_path / "a.png", ["P.w"], "Plate")
+    io.plot_probes(history, tmp_path / "b.png", ["P.w"], "Plate", stopped_at=0.1)
     titles = [f.axes[0].get_title() for f in figures]
     assert titles == ["Plate", "Plate (stopped at t = 0.1 s)"]

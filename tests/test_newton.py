@@ -190,3 +190,15 @@ def test_thermal_parameters_compile_once():
             heat = ThermalPlate(plate, mat, model=model, sun=Sun(1000.0 * c / 921.0, angle))
             sigs.add((model, heat.residual().signature()))
     assert len(sigs) == 2
+
+
+def test_check_reuse_takes_the_modes_bools_and_01_and_refuses_the_rest():
+    """-rftc_jacobian_reuse: a mode's name in any case, a bool or 0/1 (no/yes); anything
+    else is a ValueError naming the option's values."""
+    from rftc_fem.newton import check_reuse
+    assert [check_reuse(v) for v in ("no", "STEP", " yes ", True, False, 0, 1, np.int64(1),
+                                     "0", "true", "False")] == \
+        ["no", "step", "yes", "yes", "no", "no", "yes", "yes", "no", "yes", "no"]
+    for bad in (2, "maybe", ""):
+        with pytest.raises(ValueError, match="no|step|yes"):
+            check_reuse(bad)

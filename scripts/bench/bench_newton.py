@@ -20,20 +20,14 @@
 from __future__ import annotations
 
 import csv
-import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
 
 from rftc_fem import cli
-from rftc_fem.io import read_probes
+from rftc_fem.script_runs import run_script
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 MODES = ("no", "step", "yes")
 
 # scene -> (script, arguments, its default --dt (halved for the reference), t_end, quick
@@ -66,15 +60,9 @@ SCENES = {
 
 def run(script: str, args: list[str], out: Path, t_end: float, dt: float, mode: str) -> dict:
     """One serial run; its summary and probe history."""
-    cmd = [sys.executable, str(SCENE_SCRIPTS / script), *args, "--t-end", str(t_end),
-           "--dt", str(dt), "--out", str(out), "--no-progress", "--overwrite",
-           "-rftc_jacobian_reuse", mode]
-    proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=str(ROOT)),
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    summary = json.loads((out / "summary.json").read_text())
-    return {"summary": summary, "probes": read_probes(out / "probes.csv")}
+    r = run_script(script, [*args, "--t-end", t_end, "--dt", dt, "-rftc_jacobian_reuse", mode],
+                   out)
+    return {"summary": r.summary, "probes": r.probes}
 
 
 def deviation(a: dict[str, np.ndarray], ref: dict[str, np.ndarray]) -> tuple[float, str]:

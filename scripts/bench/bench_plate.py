@@ -49,7 +49,6 @@ if str(ROOT) not in sys.path:
 import ufl  # noqa: E402
 from dolfinx import fem  # noqa: E402
 from mpi4py import MPI  # noqa: E402
-from petsc4py import PETSc  # noqa: E402
 
 from forms import plate as plate_forms  # noqa: E402
 from forms.plate import PlateMaterial  # noqa: E402

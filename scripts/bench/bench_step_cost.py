@@ -17,18 +17,13 @@
 from __future__ import annotations
 
 import csv
-import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 from mpi4py import MPI
 
 from rftc_fem import cli
+from rftc_fem.script_runs import run_script
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 PARTS = ("assemble_jacobian", "assemble_residual", "contact", "factorization", "back_solve",
          "shadow", "output")
 
@@ -49,13 +44,7 @@ SCENES = {
 
 def run_one(script: str, args: list[str], t_end: float, out: Path) -> dict:
     """Run a scene script serially; return its summary."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, str(SCENE_SCRIPTS / script), *args, "--t-end", str(t_end),
-           "--out", str(out), "--no-progress", "--overwrite"]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    return json.loads((out / "summary.json").read_text())
+    return run_script(script, [*args, "--t-end", t_end], out).summary
 
 
 def row(label: str, s: dict) -> dict:

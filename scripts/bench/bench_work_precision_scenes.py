@@ -20,19 +20,14 @@
 from __future__ import annotations
 
 import csv
-import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
 
 from rftc_fem import cli
+from rftc_fem.script_runs import run_script
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENE_SCRIPTS = ROOT / "scripts"  # the paper's examples
 
 SCENES = {
     "satellite": {"script": "satellite_array.py", "probe": "P.w",
@@ -49,19 +44,10 @@ def run(scene: str, out: Path, t_end: float, nx: int, ny: int, dt: float,
         rho_inf: float, tol: float | None = None) -> dict:
     """One serial run; returns its summary with the probe history."""
     sc = SCENES[scene]
-    cmd = [sys.executable, str(SCENE_SCRIPTS / sc["script"]), *sc["args"], "--t-end", str(t_end),
-           "--dt", str(dt), "--nx", str(nx), "--ny", str(ny), "--rho-inf", str(rho_inf),
-           "--out", str(out), "--no-progress", "--overwrite"]
-    if tol is not None:
-        cmd += ["--tol", str(tol)]
-    proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=str(ROOT)),
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    s = json.loads((out / "summary.json").read_text())
-    d = np.genfromtxt(out / "probes.csv", delimiter=",", names=True, deletechars="")
-    s["t"], s["p"] = d["t"], d[sc["probe"]]
-    return s
+    args = [*sc["args"], "--t-end", t_end, "--dt", dt, "--nx", nx, "--ny", ny,
+            "--rho-inf", rho_inf, *(["--tol", tol] if tol is not None else [])]
+    r = run_script(sc["script"], args, out)
+    return {**r.summary, "t": r.probes["t"], "p": r.probes[sc["probe"]]}
 
 
 def error(s: dict, ref: dict) -> float:

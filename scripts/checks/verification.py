@@ -195,7 +195,8 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
                   "energy_max_increase": float(np.max(np.diff(e_arr)) / e_arr[0])}
         if csv:
             csv.close()
-            io.plot_probes(out / "probes.csv", out / "tip_deflection.png", ["P.w", "energy"],
+            io.plot_probes({"t": t_arr, "P.w": w_arr, "energy": e_arr},
+                           out / "tip_deflection.png", ["P.w", "energy"],
                            title=f"Cantilever strip, rho_inf = {rho_inf}",
                            ylabels=["tip w (m)", "K + U (J)"],
                            stopped_at=None if stats.status == "completed" else stats.t)
