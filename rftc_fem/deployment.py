@@ -43,9 +43,11 @@ from .probes import PlateProbes
 from .rigid import RigidBody
 from .shadow import ShadowCaster
 from .simulation import Simulation
-from .thermal import DEFAULT_SPACE, ThermalPlate
+from .tables import SEC72
+from .thermal import HeatModel, ThermalPlate
 
-DRIVES = {"basic": (12.0, 108.0, 120.0), "fast": (6.0, 54.0, 60.0), "slow": (18.0, 162.0, 180.0)}
+DRIVES = {name: tuple(f * t for t in SEC72["drive_times"])
+          for name, f in (("basic", 1.0), ("fast", 0.5), ("slow", 1.5))}
 """(t1, t2, t3) of Eq. (55): the paper's basic drive and our fast (times x 0.5) and slow
 (x 1.5) variants; all reach the same final displacement L^P before t_e = 200 s (Fig. 27)."""
 
@@ -108,12 +110,31 @@ class Deployment:
         return max(h.max_violation() for h in self.hinges)
 
 
+@dataclass(frozen=True)
+class ContactSettings:
+    """The contact of Sec. 7.2: STS between adjacent panels and, with ``strs``, STRS of
+    panels 1-2 against the satellite (a 2 m box), with ``law`` (Eqs. 20-28; the paper's
+    eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3), ``points``^2 slave points per cell, and
+    the band of width ``hinge_band`` (m, None: 1.5 h / sin(theta_0)) along each hinge left
+    out."""
+
+    law: ContactLaw = field(default_factory=lambda: ContactLaw(
+        eps_n=SEC72["eps_n"], eps_t=SEC72["eps_t"], mu_s=SEC72["mu_s"], mu_d=SEC72["mu_d"]))
+    points: int = 3
+    hinge_band: float | None = None
+    strs: bool = True
+
+    def band(self, geo: ArrayGeometry, thickness: float) -> float:
+        """The hinge band (m) of panels of ``thickness`` folded as ``geo``."""
+        return 1.5 * thickness / np.sin(geo.theta0) if self.hinge_band is None \
+            else self.hinge_band
+
+
 def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
-             law: ContactLaw | None, band: float, points_per_axis: int = 3,
-             strs: bool = True) -> Contact:
-    """The Sec. 7.2 contact term: panel k+1 (slave) on panel k (STS) and, with ``strs``,
-    panels 1-2 on the satellite (STRS)."""
-    law = law or ContactLaw(eps_n=1e5, eps_t=1e5, mu_s=0.3, mu_d=0.3)
+             settings: ContactSettings, band: float) -> Contact:
+    """The Sec. 7.2 contact term: panel k+1 (slave) on panel k (STS) and, with
+    ``settings.strs``, panels 1-2 on the satellite (STRS)."""
+    law = settings.law
     a = geo.panel_length
     # near a shared hinge the stowed faces are closer than the thickness (gap s sin(theta0) <
     # h for s < h / sin(theta0)); the hinge hardware keeps them apart there, so the slave's
@@ -128,9 +149,9 @@ def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
         pairs.append(ContactPair(panels[k + 1].name, panels[k].name, law, side=side,
                                  exclude=lambda X: X[:, 0] < band))
     surface = RigidSurface.box(sat_term, half_sizes=(1.0, 1.0, 1.0))
-    if strs:
+    if settings.strs:
         pairs += [ContactPair(p.name, surface.name, law) for p in panels[:2]]
-    return Contact([*panels, surface], pairs, points_per_axis=points_per_axis)
+    return Contact([*panels, surface], pairs, points_per_axis=settings.points)
 
 
 def _constraints(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
@@ -157,24 +178,16 @@ def _constraints(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTer
     return hinges, wires, drv
 
 
-def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rftc", sun=None,
-               geometry: ArrayGeometry | None = None, nx: int = 4, ny: int = 2,
-               drive_name: str = "basic", rho_inf: float = 0.6, contact: bool = False,
-               shadowing: bool = True, temperature_space: str | None = None,
-               satellite_mass: float = 2000.0, satellite_inertia=(200.0, 200.0, 200.0),
-               law=None, drive_times: tuple[float, float, float] | None = None,
-               hinge_band: float | None = None, contact_points: int = 3,
-               variant: str = "galerkin", theta: float = 0.5,
-               prefix: str = "rftc_", strs: bool = True) -> Deployment:
-    """Build the Sec. 7.2 scene. ``model``: rftc | rfct | rfc (rfc: no temperatures).
-
-    ``contact``: STS between adjacent panels and (``strs``) STRS of panels 1-2 against the
-    satellite (a 2 m box), with ``law`` (default: eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3),
-    ``contact_points``^2 slave points per cell, and the band of width ``hinge_band`` (m,
-    default 1.5 h / sin(theta_0)) along each hinge left out. ``drive_times``: (t1, t2, t3)
-    of Eq. (55) instead of those of ``drive_name``. ``variant``, ``theta``: the heat model's
-    T1 equation and theta-method (rftc_fem/thermal.py).
-    """
+def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
+               geometry: ArrayGeometry | None = None, contact: ContactSettings | None = None,
+               *, nx: int = 4, ny: int = 2, drive_name: str = "basic",
+               drive_times: tuple[float, float, float] | None = None, rho_inf: float = 0.6,
+               shadowing: bool = True, satellite_mass: float = 2000.0,
+               satellite_inertia=(200.0, 200.0, 200.0), prefix: str = "rftc_") -> Deployment:
+    """Build the Sec. 7.2 scene: the panels of ``material`` folded as ``geometry``, their
+    ``heat`` model (None or model rfc: no temperatures), the satellite (``shadowing``: its
+    shadow on the panels), hinges, guide wires and the drive of Eq. (55) (``drive_times``:
+    (t1, t2, t3) instead of those of ``drive_name``), and ``contact`` (None: none)."""
     if drive_name not in DRIVES:
         raise ValueError(f"drive must be one of {tuple(DRIVES)}, got {drive_name!r}")
     if int(ny) != ny or ny < 2 or ny % 2:
@@ -195,19 +208,18 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     sat_term = RigidBodyTerm(sat)
     scene.body(sat_term)
     # the panels' heat (Sec. 4)
-    thermals = [scene.add(ThermalPlate(p, thermal_material, model=model, sun=sun,
-                                       space=temperature_space or DEFAULT_SPACE,
-                                       variant=variant, theta=theta))
-                for p in panels] if model != "rfc" else []
+    heat = heat or HeatModel(model="rfc")
+    model = heat.model
+    thermals = [scene.add(heat.on(p)) for p in panels] if model != "rfc" else []
     thermal_on = bool(thermals) and thermals[0].enabled
     # hinges, guide wires and the drive of Eq. (55)
     hinges, wires, drv = _constraints(geo, panels, sat_term, times)
     for c in (*hinges, *wires, drv):
         scene.add(c)
     # contact between the panels and with the satellite (Sec. 3)
-    band = 1.5 * material.thickness / np.sin(geo.theta0) if hinge_band is None else hinge_band
-    contact_term = scene.add(_contact(geo, panels, sat_term, law, band, contact_points,
-                                      strs)) if contact else None
+    band = contact.band(geo, material.thickness) if contact is not None else None
+    contact_term = scene.add(_contact(geo, panels, sat_term, contact, band)) \
+        if contact is not None else None
     # the satellite's shadow on the panels (c_s of Eq. 36)
     shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))])) \
         if thermal_on and shadowing else None
@@ -219,19 +231,19 @@ def deployment(comm: MPI.Comm, material, thermal_material=None, model: str = "rf
     sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse})
     names, sample = _probes(geo, panels, alphas, thermals if thermal_on else [], hinges,
                             wires, drv, contact_term)
-    switches = {"model": model, "contact": "on" if contact else "off",
+    switches = {"model": model, "contact": "on" if contact is not None else "off",
                 "thermal": "on" if thermal_on else "off", "drive": drive_name,
                 "drive_times": times, "stowed": geo.stowed, "s0": geo.s0,
                 "theta0_deg": np.rad2deg(geo.theta0), "panels": geo.n_panels,
                 "panel_length": geo.panel_length, "width": geo.width,
                 "nx": nx, "ny": ny, "rho_inf": rho_inf, "shadowing": shadow is not None,
-                "sun_direction": None if sun is None else sun.direction,
-                "heat_variant": variant, "theta": theta}
+                "sun_direction": None if heat.sun is None else heat.sun.direction,
+                "heat_variant": heat.variant, "theta": heat.theta}
     if contact_term is not None:
         cl = contact_term.pairs[0].law
-        switches.update({"strs": "on" if strs else "off", "eps_n": cl.eps_n, "eps_t": cl.eps_t,
-                         "mu_s": cl.mu_s, "mu_d": cl.mu_d, "contact_points": contact_points,
-                         "hinge_band": band})
+        switches.update({"strs": "on" if contact.strs else "off", "eps_n": cl.eps_n,
+                         "eps_t": cl.eps_t, "mu_s": cl.mu_s, "mu_d": cl.mu_d,
+                         "contact_points": contact.points, "hinge_band": band})
     return Deployment(geo, panels, thermals, sat, scene.terms(), hinges, wires, drv, sim,
                       sim.system.size, names, sample, shadow, switches, contact_term)
 

@@ -15,7 +15,7 @@ from . import options
 from .pictures import PlateSampler, render
 from .runner import Plot, Run, SceneOutput, Stepping, run_scene
 from .spacecraft import satellite
-from .thermal import Sun
+from .thermal import HeatModel, Sun
 
 
 def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
@@ -27,11 +27,12 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
     clamp residual max |Phi| (Eqs. 49-52) of the run."""
     comm = MPI.COMM_WORLD
     sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
-    sat = satellite(comm, options.plate_material(args), options.thermal_material(args),
-                    args.model, sun, args.length, args.width, args.nx, args.ny,
-                    rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
-                    temperature_space=args.temperature_space, variant=args.heat_variant,
-                    theta=args.theta, hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
+    heat = HeatModel(model=args.model, material=options.thermal_material(args), sun=sun,
+                     space=args.temperature_space, variant=args.heat_variant,
+                     theta=args.theta)
+    sat = satellite(comm, options.plate_material(args), heat, args.length, args.width,
+                    args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
+                    hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
                     shadowing=args.shadow == "on")
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))

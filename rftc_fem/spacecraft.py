@@ -18,7 +18,7 @@ from .probes import PlateProbes
 from .rigid import RigidBody
 from .shadow import ShadowCaster
 from .simulation import Simulation
-from .thermal import DEFAULT_SPACE, ThermalPlate
+from .thermal import HeatModel, ThermalPlate
 
 
 @dataclass
@@ -113,14 +113,12 @@ class Satellite:
     shadow: ShadowCaster | None = None
 
 
-def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: str,
-              sun, length: float = 8.0, width: float = 1.0, nx: int = 16, ny: int = 2,
-              rho_inf: float = 0.6, temperature_space: str | None = None,
-              variant: str = "galerkin", theta: float = 0.5,
-              ambient_temperature: float = 0.0, prescribed_motion=None,
-              hub_mass: float = 2000.0, hub_inertia=(200.0, 200.0, 200.0),
-              shadowing: bool = False, prefix: str = "rftc_") -> Satellite:
-    """Table 1 satellite with the array's heat model ``model`` (rftc | rfct | rfc).
+def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: float = 8.0,
+              width: float = 1.0, nx: int = 16, ny: int = 2, *, rho_inf: float = 0.6,
+              prescribed_motion=None, hub_mass: float = 2000.0,
+              hub_inertia=(200.0, 200.0, 200.0), shadowing: bool = False,
+              prefix: str = "rftc_") -> Satellite:
+    """Table 1 satellite with the array's ``heat`` model (rftc | rfct | rfc).
 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
     (Sec. 7.1.3); otherwise the hub floats freely. ``shadowing``: the hub (a 2 m cube) casts
@@ -139,10 +137,7 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, thermal_material, model: 
     scene = Model(AlphaParameters(rho_inf))
     array = scene.plate(plate)
     scene.body(parts.hub_term)
-    thermal = scene.add(ThermalPlate(plate, thermal_material, model=model, sun=sun,
-                                     space=temperature_space or DEFAULT_SPACE,
-                                     variant=variant, theta=theta,
-                                     ambient_temperature=ambient_temperature))
+    thermal = scene.add(heat.on(plate))
     scene.add(parts.clamp)
     shadow = None
     if shadowing and thermal.enabled:

@@ -64,6 +64,29 @@ class Sun:
         return np.array([np.sin(a) * np.cos(p), np.sin(a) * np.sin(p), -np.cos(a)])
 
 
+@dataclass(frozen=True)
+class HeatModel:
+    """The heat model of a scene's plates (Sec. 4): ``model`` rftc | rfct | rfc (no
+    temperatures), the ``material`` and the ``sun``, the space of [T0, T1], the T1 equation
+    (``variant``, Eq. 47), the theta-method's ``theta`` (Eq. 68) and the ambient temperature
+    T_a of the emission."""
+
+    model: str = "rftc"
+    material: ThermalMaterial | None = None
+    sun: Sun | None = None
+    space: str = DEFAULT_SPACE
+    variant: str = "galerkin"
+    theta: float = 0.5
+    ambient_temperature: float = 0.0
+
+    def on(self, plate: Plate, **loads) -> ThermalPlate:
+        """The ThermalPlate of ``plate`` (``loads``: ThermalPlate's prescribed fluxes and
+        source)."""
+        return ThermalPlate(plate, self.material, model=self.model, sun=self.sun,
+                            space=self.space, variant=self.variant, theta=self.theta,
+                            ambient_temperature=self.ambient_temperature, **loads)
+
+
 def temperature_space(msh, space: str = DEFAULT_SPACE) -> fem.FunctionSpace:
     """Blocked 2-vector space for T = [T0, T1]: Lagrange Q1, Q2 or the BFS Hermite element."""
     if space == "Q1":

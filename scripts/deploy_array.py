@@ -43,12 +43,12 @@ import numpy as np
 from mpi4py import MPI
 
 from rftc_fem import cli, options
-from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment
+from rftc_fem.deployment import DRIVES, ArrayGeometry, ContactSettings, deployment
 from rftc_fem.pictures import PlateSampler, render
 from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
 from forms.contact import ContactLaw
 from meshes import STOWED
-from rftc_fem.thermal import Sun
+from rftc_fem.thermal import HeatModel, Sun
 
 
 def plots(thermal: bool, drive: str, contact: bool, strs: bool) -> list[Plot]:
@@ -91,17 +91,17 @@ def main(args: argparse.Namespace) -> dict:
     geo = ArrayGeometry(length=args.length, width=args.width, n_panels=4,
                         theta0=np.deg2rad(args.theta0), stowed=args.stowed,
                         hinge_x=1.0 + face_gap)
+    heat = HeatModel(model=model, material=heat_mat, sun=sun, space=args.temperature_space,
+                     variant=args.heat_variant, theta=args.theta)
     law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
                      mu_d=args.mu_s if args.mu_d is None else args.mu_d)
-    scene = deployment(comm, plate_mat, heat_mat, model=model, sun=sun, geometry=geo,
-                       nx=args.nx, ny=args.ny, drive_name=args.drive, rho_inf=args.rho_inf,
-                       contact=args.contact == "on", shadowing=args.shadow == "on",
-                       temperature_space=args.temperature_space, law=law,
+    contact = ContactSettings(law, points=args.contact_points, hinge_band=args.hinge_band,
+                              strs=args.strs == "on") if args.contact == "on" else None
+    scene = deployment(comm, plate_mat, heat, geo, contact, nx=args.nx, ny=args.ny,
+                       drive_name=args.drive,
                        drive_times=tuple(args.drive_times) if args.drive_times else None,
-                       hinge_band=args.hinge_band, contact_points=args.contact_points,
-                       variant=args.heat_variant, theta=args.theta,
-                       satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia),
-                       strs=args.strs == "on")
+                       rho_inf=args.rho_inf, shadowing=args.shadow == "on",
+                       satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia))
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):
         scalars[p.name].update(th.quantities())

@@ -9,7 +9,7 @@ from mpi4py import MPI
 
 from conftest import run_script
 from forms.plate import PlateMaterial
-from rftc_fem.deployment import DRIVES, ArrayGeometry, deployment, drive
+from rftc_fem.deployment import DRIVES, ArrayGeometry, ContactSettings, deployment, drive
 from rftc_fem.plate import Plate
 
 
@@ -116,7 +116,7 @@ def test_without_strs_only_panel_pairs_and_no_strs_probes():
     """``strs=False``: the contact term has the STS pairs (panel k+1 on panel k) only, and
     the probes have no strs.* columns; built once, sampled at t = 0."""
     mat = PlateMaterial(E=1.93e9, nu=0.3, rho=36.8, thickness=0.01)
-    scene = deployment(MPI.COMM_WORLD, mat, model="rfc", nx=2, ny=2, contact=True, strs=False)
+    scene = deployment(MPI.COMM_WORLD, mat, contact=ContactSettings(strs=False), nx=2, ny=2)
     pairs = scene.contact.pairs
     assert [(p.slave, p.master) for p in pairs] == [
         (f"panel{k + 2}", f"panel{k + 1}") for k in range(3)]

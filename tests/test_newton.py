@@ -12,7 +12,7 @@ from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.spacecraft import satellite
-from rftc_fem.thermal import Sun, ThermalPlate
+from rftc_fem.thermal import HeatModel, Sun, ThermalPlate
 
 TABLE1 = PlateMaterial(E=1.93e9, nu=0.3, rho=36.8, thickness=0.01, damping=1e-4)
 HEAT = ThermalMaterial(1.5, 921.0, 0.79, 0.79, 0.7, 0.7, 273.0)
@@ -20,7 +20,7 @@ HEAT = ThermalMaterial(1.5, 921.0, 0.79, 0.79, 0.7, 0.7, 273.0)
 
 def _satellite(prescribed: bool, **newton):
     motion = (lambda t: (np.zeros(3), np.array([0.0, 0.02 * t**2, 0.0]))) if prescribed else None
-    sat = satellite(MPI.COMM_WORLD, TABLE1, HEAT, "rfc", Sun(0.0), 4.0, 1.0, 2, 1,
+    sat = satellite(MPI.COMM_WORLD, TABLE1, HeatModel("rfc", HEAT, Sun(0.0)), 4.0, 1.0, 2, 1,
                     prescribed_motion=motion)
     for key, value in newton.items():
         setattr(sat.simulation.newton, key, value)

@@ -79,6 +79,7 @@ def worker(argv: list[str]) -> None:
     from forms.heat import ThermalMaterial
     from forms.plate import PlateMaterial
     from rftc_fem import profiling
+    from rftc_fem import deployment as dep, thermal
     from rftc_fem.deployment import ArrayGeometry, deployment
     from rftc_fem.thermal import Sun
 
@@ -91,9 +92,15 @@ def worker(argv: list[str]) -> None:
                                emissivity_top=d["emissivity"], emissivity_bottom=d["emissivity"],
                                reference_temperature=d["T_ref"])
     geo = ArrayGeometry(length=5.0, width=1.0, n_panels=4, theta0=np.deg2rad(2.0))
-    scene = deployment(MPI.COMM_WORLD, plate_mat, heat_mat, model="rftc",
-                       sun=Sun(d["S0"], 0.0), geometry=geo, nx=a.nx, ny=2,
-                       contact=True, temperature_space=a.temperature_space)
+    if hasattr(dep, "ContactSettings"):   # the heat model and the contact as settings
+        heat = thermal.HeatModel("rftc", heat_mat, Sun(d["S0"], 0.0),
+                                 space=a.temperature_space or thermal.DEFAULT_SPACE)
+        scene = deployment(MPI.COMM_WORLD, plate_mat, heat, geo, dep.ContactSettings(),
+                           nx=a.nx, ny=2)
+    else:                                 # commits before: one keyword per setting
+        scene = deployment(MPI.COMM_WORLD, plate_mat, heat_mat, model="rftc",
+                           sun=Sun(d["S0"], 0.0), geometry=geo, nx=a.nx, ny=2,
+                           contact=True, temperature_space=a.temperature_space)
     sim = scene.simulation
     rows = []
 

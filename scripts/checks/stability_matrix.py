@@ -408,16 +408,16 @@ def deploy(out: Path, quick: bool, theta0: float) -> None:
     from mpi4py import MPI
 
     from rftc_fem import options
-    from rftc_fem.deployment import ArrayGeometry, deployment
+    from rftc_fem.deployment import ArrayGeometry, ContactSettings, deployment
     from rftc_fem.runner import SceneOutput, Stepping, run_scene
 
     p = argparse.ArgumentParser()
     options.add_satellite_arguments(p)
     table1 = p.parse_args([])
-    plate_mat, heat_mat = options.plate_material(table1), options.thermal_material(table1)
+    plate_mat = options.plate_material(table1)
     geo = ArrayGeometry(length=5.0, width=1.0, n_panels=4, theta0=np.deg2rad(theta0))
-    scene = deployment(MPI.COMM_WORLD, plate_mat, heat_mat, model="rfc", geometry=geo,
-                       nx=2, ny=2, contact=True, shadowing=False)
+    scene = deployment(MPI.COMM_WORLD, plate_mat, None, geo, ContactSettings(), nx=2, ny=2,
+                       shadowing=False)
     contact = scene.terms[-1]
 
     def sample():
