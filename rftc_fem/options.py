@@ -143,6 +143,9 @@ def add_satellite_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pictures", type=cli.nonnegative, nargs="*", default=None,
                    help="times (s) of PNG pictures of the deformed system (no value: none)")
     add_sun_azimuth_argument(p, "0: the sun stands over the hub side")
+    p.add_argument("--sun-rise", type=cli.nonnegative, default=0.0, metavar="SECONDS",
+                   help="the solar flux rises linearly from 0 over this time instead of "
+                        "switching on at t = 0 (0: the paper's sudden start)")
     p.add_argument("--shadow", choices=("on", "off"), default="off",
                    help="shadows of the other bodies on the plates (c_s, Eq. 36); the hub's covers "
                         "the array's root x < 1 + tan(a0) m when the sun stands over the hub side")

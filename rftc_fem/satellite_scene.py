@@ -33,7 +33,7 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
     sat = satellite(comm, options.plate_material(args), heat, args.length, args.width,
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
                     hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
-                    shadowing=args.shadow == "on")
+                    shadowing=args.shadow == "on", sun_rise=args.sun_rise)
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))
 
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                   "specific_heat": args.specific_heat, "damping": args.damping,
                   "nx": args.nx, "ny": args.ny, "rho_inf": args.rho_inf,
                   "heat_variant": args.heat_variant, "theta": args.theta,
-                  "shadow": args.shadow, "hub_mass": args.hub_mass,
+                  "shadow": args.shadow, "sun_rise_s": args.sun_rise, "hub_mass": args.hub_mass,
                   "hub_inertia": list(args.hub_inertia),
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,
                   "sun_direction": sun.direction})

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import ufl
@@ -119,6 +120,10 @@ class HeatIntegrator(ThetaMethod):
         """Current T, r and loads as the state at t0."""
         self.p_n.x.array[:] = self.p.x.array
         self.r_n.x.array[:] = self.r.x.array
+        self._roll_loads()
+
+    def hold_loads(self) -> None:
+        """The loads' current values as their values at t_n too (a load set for t0)."""
         self._roll_loads()
 
     def update(self) -> None:
@@ -294,6 +299,29 @@ class ThermalPlate:
         if not self.enabled:
             return 0
         return self.V.dofmap.index_map.size_global * self.V.dofmap.index_map_bs
+
+
+class SunRise:
+    """The solar flux of ``thermals`` rising linearly from 0 to S0 over ``duration`` (s),
+    instead of switching on at t = 0 (TimeDependent role of a Model). A sun that rises slowly
+    against the structure's periods loads it quasi-statically: the vibration a sudden
+    start excites (a step of the thermal moment) is then absent."""
+
+    def __init__(self, thermals: Sequence[ThermalPlate], duration: float) -> None:
+        if not duration > 0.0:
+            raise ValueError(f"sun rise duration must be positive, got {duration!r}")
+        self.thermals = [th for th in thermals if th.enabled]
+        self.duration = float(duration)
+        self.flux = [float(th.solar_flux.value) for th in self.thermals]
+        self.set_time(0.0)
+        for th in self.thermals:
+            th.integrator.hold_loads()   # the load at t0 is the risen fraction at t0: none
+
+    def set_time(self, t: float) -> None:
+        """S0(t) = S0 min(1, t / duration) for the step ending at t."""
+        f = min(1.0, max(0.0, t) / self.duration)
+        for th, s0 in zip(self.thermals, self.flux):
+            th.solar_flux.value = s0 * f
 
 
 def coupled_residuals(plate: Plate, thermal: ThermalPlate, alpha, gravity=None):

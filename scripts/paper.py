@@ -374,6 +374,10 @@ for _m in ("rftc", "rfct", "rfc"):
 RUNS["s713_rftc_literal"] = Run("maneuver", ("--model", "rftc", "--heat-variant", "literal"),
                                 cost=18)
 RUNS["s713_rftc_hub_shadow"] = Run("maneuver", ("--model", "rftc", "--shadow", "on"), cost=20)
+# the sun rising over t_s instead of switching on at t = 0 (the cause of RFCT's vibration)
+RUNS["s713_rfct_sun_rise"] = Run("maneuver", ("--model", "rfct", "--sun-rise", "25",
+                                              "--t-end", "100"),
+                                 ("--sun-rise", "2", "--t-end", "4"), cost=6)
 RUNS["s711_rftc_literal"] = Run("satellite_array", ("--model", "rftc", "--heat-variant",
                                                     "literal", *T711), cost=6)
 # the attitude the maneuver ends in: the hub has turned by theta(t_b) of Eq. (54) about y, so
@@ -492,22 +496,34 @@ CLAIMS.append(Claim(
            "modelled, so the cause is not settled"))
 
 
+def _band_std(h: "Histories", run: str, start: float, duration: float,
+              f_cut: float = 0.1) -> tuple[float, float]:
+    """(low, high) standard deviation of w_P below / above ``f_cut`` (Hz) over the window
+    (periodogram of the detrended window)."""
+    t, w = h.xy(run, "P.w")
+    share = high_frequency_fraction(t, w, f_cut, start, duration).value
+    tw, ww = window(t, w, start, duration)
+    var = float(np.var(ww - np.polyval(np.polyfit(tw, ww, 1), tw))) if len(tw) > 2 else 0.0
+    return np.sqrt((1.0 - share) * var), np.sqrt(share * var)
+
+
 def _phase(h: "Histories") -> Outcome:
     t_s, t_b = _maneuver_times()
-    f_cut = 0.1                    # Hz: above the hub's sweep (0.01 Hz), below the array's
-    parts = {}
-    for m in ("rftc", "rfct", "rfc"):
-        t, w = h.xy(f"s713_{m}", "P.w")
-        share = high_frequency_fraction(t, w, f_cut, t_s, t_b - t_s).value
-        tw, ww = window(t, w, t_s, t_b - t_s)
-        var = float(np.var(ww - np.polyval(np.polyfit(tw, ww, 1), tw))) if len(tw) > 2 else 0.0
-        parts[m] = (np.sqrt((1.0 - share) * var), np.sqrt(share * var))   # (low, high) std
+    # 0.1 Hz: above the hub's sweep (0.01 Hz), below the array's first bending mode (0.18 Hz)
+    parts = {m: _band_std(h, f"s713_{m}", t_s, t_b - t_s) for m in ("rftc", "rfct", "rfc")}
     (lo_tc, hi_tc), (lo_ct, hi_ct), (_, hi_c) = parts["rftc"], parts["rfct"], parts["rfc"]
     ok = (min(lo_tc, hi_tc) > 0.1 * max(lo_tc, hi_tc)      # RFTC: both motions
           and lo_ct > hi_ct                              # RFCT: low-frequency vibration
           and hi_c < 0.1 * hi_tc)                        # RFC: no vibration
+    # the cause of RFCT's vibration: the same window of the run with the sun rising over t_s
+    end = float(h["s713_rfct_sun_rise"]["t"][-1])
+    _, hi_rise = _band_std(h, "s713_rfct_sun_rise", t_s, end - t_s)
+    _, hi_on = _band_std(h, "s713_rfct", t_s, end - t_s)
     return Outcome("w_P in the constant phase, std below / above 0.1 Hz: " + ", ".join(
-        f"{m.upper()} {lo:.3g} / {hi:.3g} m" for m, (lo, hi) in parts.items()), verdict(ok))
+        f"{m.upper()} {lo:.3g} / {hi:.3g} m" for m, (lo, hi) in parts.items()) +
+        f"; RFCT above 0.1 Hz over {t_s:.3g}-{end:.3g} s: {hi_on:.3g} m with the sun "
+        f"switched on at t = 0, {hi_rise:.3g} m with the sun rising over t_s "
+        f"({hi_rise / hi_on:.2g} of it)", verdict(ok))
 
 
 CLAIMS.append(Claim(
@@ -517,10 +533,15 @@ CLAIMS.append(Claim(
     "vibration", "w_P's standard deviation below and above 0.1 Hz (periodogram of the "
     "detrended constant phase): RFTC both (the smaller > 10 % of the larger), RFCT more below "
     "than above, RFC's above < 10 % of RFTC's", _phase,
-    reason="RFTC and RFC behave as the paper says; RFCT's vibration lies above 0.1 Hz, not "
-           "below, and is about as large as RFTC's (the measure). Why the "
-           "constant-flux model vibrates this much under the maneuver is not yet "
-           "investigated"))
+    reason="RFTC and RFC behave as the paper says; RFCT vibrates above 0.1 Hz, about as "
+           "much as RFTC, from the first seconds on and at a constant amplitude: the sun "
+           "switched on at t = 0 is a step of the thermal moment (T1 rises with tau = "
+           "0.19 s), which excites the first bending mode (0.18 Hz) with the static thermal "
+           "deflection as its amplitude, and C = mu M with mu = 1e-4 1/s leaves it undamped "
+           "(damping ratio mu / (2 omega_1) = 4e-5). With the sun rising over t_s the "
+           "vibration is absent (the measure's last part, run s713_rfct_sun_rise): the "
+           "paper's RFCT curves, without it, cannot come from a sudden start of this "
+           "structure; the paper does not say how its sun starts"))
 
 def _stress_wave(h: "Histories") -> Outcome:
     pts, _, times, vm = h.fields("s713_rftc", "von_mises_top")
