@@ -62,7 +62,7 @@ def _compiler_output_at_debug(jit_call):
 
 
 # Basix derivative indices (0,0) (1,0) (0,1) (1,1) picked at each vertex: value, d/dxi,
-# d/deta, d2/dxi deta -- the Bogner-Fox-Schmit DOFs (DESIGN.md section 2).
+# d/deta, d2/dxi deta -- the Bogner-Fox-Schmit DOFs (docs/design.md, section 2).
 _BFS_DERIVATIVES = (0, 1, 2, 4)
 
 
@@ -332,7 +332,7 @@ def set_bc(b: np.ndarray, bcs, x0: np.ndarray | None = None, scale: float = 1.0)
 
 def dirichletbc(values: fem.Function, dofs: np.ndarray) -> fem.DirichletBC:
     """Dirichlet condition u[dofs] = values[dofs] (Function values: the BFS space refuses
-    a Constant, DESIGN.md section 2)."""
+    a Constant, docs/design.md, section 2)."""
     return fem.dirichletbc(values, dofs)
 
 

@@ -10,7 +10,7 @@ import scipy.linalg
 import ufl
 from mpi4py import MPI
 
-from forms.heat import ThermalMaterial, radiative_balance
+from forms.heat import STEFAN_BOLTZMANN, ThermalMaterial
 from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
@@ -25,6 +25,36 @@ L, W, H = 4.0, 2.0, 0.01
 RHO, C, K = 36.8, 921.0, 1.5
 Q_TOP, Q_BOTTOM = 1067.0, 300.0
 TAU = RHO * C * H**2 / (12.0 * K)  # Galerkin T1 time constant, 0.19 s
+
+
+def radiative_balance(absorbed_top: float, absorbed_bottom: float, kbar: float, h: float,
+                      mat: ThermalMaterial, ambient_temperature: float = 0.0):
+    """Steady uniform (T0, T1) of a plate absorbing fixed fluxes and emitting on both faces.
+
+    Solves q^+ + q^- = 0 and kbar T1 = (q^+ - q^-)/2 (Eqs. 42-46 without rates and
+    gradients) by Newton's method in floating point: the reference of the radiative test.
+    """
+    s = STEFAN_BOLTZMANN
+    Tr, Ta4 = mat.reference_temperature, ambient_temperature**4
+    zt, zb = mat.emissivity_top, mat.emissivity_bottom
+    if zt + zb <= 0.0:
+        raise ValueError("radiative balance needs a positive emissivity")
+    Tm = ((absorbed_top + absorbed_bottom) / (s * (zt + zb)) + Ta4) ** 0.25
+    x = np.array([Tm - Tr, 0.0])
+    for _ in range(100):
+        Tp, Tn = Tr + x[0] + 0.5 * h * x[1], Tr + x[0] - 0.5 * h * x[1]
+        qp = absorbed_top - s * zt * (Tp**4 - Ta4)
+        qm = absorbed_bottom - s * zb * (Tn**4 - Ta4)
+        F = np.array([qp + qm, kbar * x[1] - 0.5 * (qp - qm)])
+        dqp = -4.0 * s * zt * Tp**3
+        dqm = -4.0 * s * zb * Tn**3
+        J = np.array([[dqp + dqm, 0.5 * h * (dqp - dqm)],
+                      [-0.5 * (dqp - dqm), kbar - 0.25 * h * (dqp + dqm)]])
+        dx = np.linalg.solve(J, -F)
+        x += dx
+        if np.all(np.abs(dx) <= 1e-15 * (1.0 + np.abs(x))):
+            break
+    return float(x[0]), float(x[1])
 
 
 def _plate(nx=1, ny=1, length=L, width=W):
