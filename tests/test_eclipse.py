@@ -107,8 +107,12 @@ def test_sun_rise_is_integrated_exactly_from_zero():
     system = MonolithicSystem([th.T], [th.residual()])
     probes = PlateProbes(th.plate.mesh, {"P": (0.3, 0.2)}, th.quantities())
     rows = []
-    sim = Simulation(system, [th.integrator], before_step=[sun.set_time],
-                     after_step=[lambda t: rows.append([t, *(probes.values() or [])])])
+
+    def record(t: float) -> None:
+        v = probes.values()
+        rows.append([t, *([] if v is None else v)])
+
+    sim = Simulation(system, [th.integrator], before_step=[sun.set_time], after_step=[record])
     assert sim.run(0.0, 2.0 * t_r, dt).status == "completed"
     rows = MPI.COMM_WORLD.bcast(rows if MPI.COMM_WORLD.rank == 0 else None, root=0)
     t, T0 = np.array(rows)[:, 0], np.array(rows)[:, 1]
