@@ -538,10 +538,10 @@ CLAIMS.append(Claim(
            "switched on at t = 0 is a step of the thermal moment (T1 rises with tau = "
            "0.19 s), which excites the first bending mode (0.18 Hz) with the static thermal "
            "deflection as its amplitude, and C = mu M with mu = 1e-4 1/s leaves it undamped "
-           "(damping ratio mu / (2 omega_1) = 4e-5). With the sun rising over t_s the "
-           "vibration is absent (the measure's last part, run s713_rfct_sun_rise): the "
-           "paper's RFCT curves, without it, cannot come from a sudden start of this "
-           "structure; the paper does not say how its sun starts"))
+           "(damping ratio mu / (2 omega_1) = 4e-5). With the sun rising over t_s instead "
+           "(run s713_rfct_sun_rise, the measure's last part) that vibration falls to a "
+           "few per cent: the paper's RFCT curves, without it, cannot come from a sudden "
+           "start of this structure; the paper does not say how its sun starts"))
 
 def _stress_wave(h: "Histories") -> Outcome:
     pts, _, times, vm = h.fields("s713_rftc", "von_mises_top")
