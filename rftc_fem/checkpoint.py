@@ -21,9 +21,9 @@ Every object with state implements :class:`Stateful`. Layout on disk::
 Each rank writes its own part of the distributed arrays (ghosts included), so a restart
 needs the same number of ranks; the header also records the time, the step, the code
 version and the run's arguments, which a restart must repeat (its PETSc options may differ:
-another Newton strategy or tolerance continues the same model, with a warning). A checkpoint is written into a
-temporary directory that is renamed into place and only then named in ``latest``: a run
-killed while writing leaves the previous checkpoint loadable.
+another Newton strategy or tolerance continues the same model, with a warning). A
+checkpoint is written into a temporary directory that is renamed into place and only then
+named in ``latest``: a run killed while writing leaves the previous checkpoint loadable.
 """
 from __future__ import annotations
 

@@ -692,10 +692,7 @@ class _STSPair(_PairBase):
         R = np.zeros((len(net), 3, 3))                                 # rows: box axes
         R[:, 0], R[:, 1], R[:, 2] = np.eye(3)
         ok = (len_n > 0) & (len_e1 > 0)
-        if ok.all():
-            t1, nn = e1 / len_e1[:, None], n / len_n[:, None]
-            R[:, 0], R[:, 1], R[:, 2] = t1, _cross(nn, t1), nn
-        elif ok.any():
+        if ok.any():
             t1, nn = e1[ok] / len_e1[ok, None], n[ok] / len_n[ok, None]
             R[ok, 0], R[ok, 1], R[ok, 2] = t1, _cross(nn, t1), nn
         Rt = R.transpose(0, 2, 1)

@@ -305,11 +305,10 @@ def plot_probes(history: Mapping[str, np.ndarray], out_png: Path, columns: Seque
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    data = history
     n = len(columns)
     fig, axes = plt.subplots(n, 1, figsize=(7, 2.4 * n), sharex=True, squeeze=False)
     for ax, col, lab in zip(axes[:, 0], columns, ylabels or columns):
-        ax.plot(data["t"], data[col], lw=1.2)
+        ax.plot(history["t"], history[col], lw=1.2)
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t (s)")

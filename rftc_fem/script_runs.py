@@ -30,15 +30,24 @@ class ScriptRun:
     probes: dict[str, np.ndarray]
 
 
+def child_env() -> dict:
+    """The environment of a scene run started from Python: this repository first on
+    PYTHONPATH, and no MPI job variables, so that a child of an ``mpirun`` rank starts as a
+    singleton."""
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("OMPI_COMM", "OMPI_MCA_orte", "PMIX_", "PMI_", "PRTE_"))
+           or k.startswith("OMPI_ALLOW")}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
+
+
 def run_script(script: str | Path, args: Sequence[str], out: Path) -> ScriptRun:
     """Run ``script`` (a name in scripts/ or a path) serially with ``args`` into ``out``
     (cleared first); a failed run raises RuntimeError with the end of its stderr."""
     path = Path(script) if Path(script).is_absolute() else SCENE_SCRIPTS / script
     cmd = [sys.executable, str(path), *map(str, args), "--out", str(out), "--no-progress",
            "--overwrite"]
-    paths = [str(ROOT), *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
-    proc = subprocess.run(cmd, env=dict(os.environ, PYTHONPATH=os.pathsep.join(paths)),
-                          capture_output=True, text=True)
+    proc = subprocess.run(cmd, env=child_env(), capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed (exit {proc.returncode}):\n"
                            f"{proc.stderr[-2000:]}")

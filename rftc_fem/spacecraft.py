@@ -125,9 +125,9 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     its shadow on the array (c_s of Eq. 36, rftc_fem/shadow.py), updated after each accepted
     step; with the sun's in-plane component toward the hub it covers the root region.
     ``sun_rise`` > 0: the solar flux rises linearly over that time (s) instead of switching
-    on at t = 0 (``thermal.SunRise``). Probes: P at the array's free corner (P.w in the hub frame, Eq. 53; P.T0, P.T1),
-    hub.vz, hub.wy (body-frame angular velocity about y_c), plus the clamp's constraint
-    residual.
+    on at t = 0 (``thermal.SunRise``). Probes: P at the array's free corner (P.w in the hub
+    frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular velocity about y_c), plus
+    the clamp's constraint residual.
     """
     parts = hub_and_array(comm, material, length, width, nx, ny, hub_mass=hub_mass,
                           hub_inertia=hub_inertia)

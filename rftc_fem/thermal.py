@@ -112,7 +112,9 @@ class HeatIntegrator(ThetaMethod):
         self.r_n.x.array[:] = r.x.array
         self.loads: list[tuple[fem.Constant, fem.Constant]] = []
 
-    def _roll_loads(self) -> None:
+    def hold_loads(self) -> None:
+        """The loads' current values as their values at t_n too (after a step is accepted,
+        and for a load set for t0)."""
         for new, old in self.loads:
             old.value = new.value
 
@@ -120,16 +122,12 @@ class HeatIntegrator(ThetaMethod):
         """Current T, r and loads as the state at t0."""
         self.p_n.x.array[:] = self.p.x.array
         self.r_n.x.array[:] = self.r.x.array
-        self._roll_loads()
-
-    def hold_loads(self) -> None:
-        """The loads' current values as their values at t_n too (a load set for t0)."""
-        self._roll_loads()
+        self.hold_loads()
 
     def update(self) -> None:
         super().update()
         self.r_n.x.array[:] = self.r.x.array
-        self._roll_loads()
+        self.hold_loads()
 
     def state(self) -> dict[str, np.ndarray]:
         """p_n, r_n and the load values at t_n (checkpoint)."""

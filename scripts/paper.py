@@ -17,9 +17,9 @@
 # queue, longest first (a core that is free takes the next run); under `mpirun -n N` the
 # communicator is split into N groups of one rank, and each rank runs its share of the runs
 # (assigned longest first to the least loaded rank by each run's expected cost, the same
-# assignment on every rank, no messages), then rank 0 draws the figures and checks the claims. A run is reused when its command, the library's and its
-# script's code and the DOLFINx version are unchanged (`OUT/runs/NAME/paper_key.txt`) and it
-# completed.
+# assignment on every rank, no messages), then rank 0 draws the figures and checks the
+# claims. A run is reused when its command, the library's and its script's code and the
+# DOLFINx version are unchanged (`OUT/runs/NAME/paper_key.txt`) and it completed.
 #
 # Claims are rows: the paper's words, where it says them, the quantity that tests it, computed
 # from the probe histories (rftc_fem/analysis.py: growth rates with their fit error, cycle
@@ -47,6 +47,7 @@ from rftc_fem import cli
 from rftc_fem.analysis import Measure, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
 from rftc_fem.io import read_probes
+from rftc_fem.script_runs import child_env
 from rftc_fem.spacecraft import maneuver_angle
 from rftc_fem.tables import TABLE1
 
@@ -953,15 +954,6 @@ def command(run: Run, out: Path, quick: bool) -> list[str]:
     return cmd + ["--out", str(out), "--no-progress"]
 
 
-def _child_env() -> dict:
-    """The environment of a run: no MPI job variables, so the child starts as a singleton."""
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("OMPI_COMM", "OMPI_MCA_orte", "PMIX_", "PMI_", "PRTE_"))
-           or k.startswith("OMPI_ALLOW")}
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    return env
-
-
 def execute(name: str, run: Run, base: Path, quick: bool) -> dict:
     """Run one scene unless an identical completed run is there; returns its record."""
     out = base / "runs" / name
@@ -979,7 +971,7 @@ def execute(name: str, run: Run, base: Path, quick: bool) -> dict:
     log.parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     with open(log, "w") as fh:
-        proc = subprocess.run(command(run, out, quick), cwd=ROOT, env=_child_env(), stdout=fh,
+        proc = subprocess.run(command(run, out, quick), cwd=ROOT, env=child_env(), stdout=fh,
                               stderr=subprocess.STDOUT)
     wall = time.perf_counter() - start
     status = "missing summary.json"
