@@ -203,6 +203,11 @@ def eval_expression(e: fem.Expression, mesh: dolfinx.mesh.Mesh, cells: np.ndarra
     return e.eval(mesh, cells)
 
 
+# reassociation of sums without the finite-math assumptions of -ffast-math
+REASSOCIATE = ("-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math",
+               "-fno-math-errno")
+
+
 @functools.lru_cache(maxsize=None)
 def _host_march() -> str | None:
     """The C compiler's name of this CPU (what -march=native means here), or None."""
@@ -220,19 +225,22 @@ def _host_march() -> str | None:
 
 
 def jit_compile_args() -> list[str]:
-    """C flags of the FFCx kernels: ``-O3 -march=<this CPU> -g0``.
+    """C flags of the FFCx kernels: ``-O3 -march=<this CPU> -g0`` and reassociation.
 
     The CPU is named (e.g. ``-march=znver2``), not ``native``: the flags are part of FFCx's
     cache key, so a cache shared by different CPUs never hands out a kernel built for
-    another. IEEE semantics are kept (GCC may contract a*b+c into an FMA, one rounding
-    instead of two); ``RFTC_JIT_CFLAGS`` replaces the flags, e.g. with ``-ffast-math``
-    added as an opt-in (its effect: docs/benchmarks.md).
+    another. ``REASSOCIATE`` lets GCC reorder the kernels' long sums of products, which is
+    what vectorizes them (Jacobian kernels 1.3-1.5x, docs/benchmarks.md "C flags of the
+    kernels"); unlike ``-ffast-math`` it keeps NaN and infinity (a diverging Newton
+    iteration is still seen as one) and sets no process-wide flush-to-zero. Sums are
+    rounded in another order, so results change at round-off. ``RFTC_JIT_CFLAGS`` replaces
+    the flags (e.g. ``-O3 -g0`` for IEEE evaluation order).
     """
     env = os.environ.get("RFTC_JIT_CFLAGS")
     if env is not None:
         return shlex.split(env)
     march = _host_march()
-    return ["-O3"] + ([f"-march={march}"] if march else []) + ["-g0"]
+    return ["-O3"] + ([f"-march={march}"] if march else []) + ["-g0", *REASSOCIATE]
 
 
 def _jit(jit: dict | None) -> dict:

@@ -202,3 +202,27 @@ def test_check_reuse_takes_the_modes_bools_and_01_and_refuses_the_rest():
     for bad in (2, "maybe", ""):
         with pytest.raises(ValueError, match="no|step|yes"):
             check_reuse(bad)
+
+
+def test_kernels_keep_nan_so_a_diverging_iterate_is_seen():
+    """The kernels' C flags reassociate sums but keep IEEE NaN and infinity (no
+    -ffinite-math-only): a NaN or an overflow in one node's position reaches the residual
+    of exactly the cells around it, which is how Newton tells a diverging iterate
+    (rftc_fem/newton.py checks the norm with isfinite)."""
+    flags = compat.jit_compile_args()
+    assert not {"-ffast-math", "-ffinite-math-only"} & set(flags)
+    msh = rectangle(MPI.COMM_WORLD, 1.0, 0.5, 2, 1)
+    p = Plate(msh, TABLE1, name="nan")
+    form = compat.form(p.elastic_residual())
+    clean = compat.assemble_vector(form).getArray().copy()
+    assert np.all(np.isfinite(clean))
+    def entries(marker):   # the residual entries of the vertices where marker holds
+        return (3 * p.dofs(p.vertices_where(marker))[:, None] + np.arange(3)).ravel()
+    near = entries(lambda x: np.isclose(x[0], 0.0) & np.isclose(x[1], 0.0))
+    far = entries(lambda x: np.isclose(x[0], 1.0))                  # not in the corner's cell
+    for bad in (np.nan, np.inf):
+        p.r.x.array[:] = p.R.x.array
+        p.r.x.array[near[:1]] = bad
+        F = compat.assemble_vector(form).getArray()
+        assert not np.any(np.isfinite(F[near])), bad
+        assert np.array_equal(F[far], clean[far]), bad
