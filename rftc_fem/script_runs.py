@@ -30,14 +30,16 @@ class ScriptRun:
     probes: dict[str, np.ndarray]
 
 
-def child_env() -> dict:
-    """The environment of a scene run started from Python: this repository first on
-    PYTHONPATH, and no MPI job variables, so that a child of an ``mpirun`` rank starts as a
-    singleton."""
+def child_env(paths: Sequence[str | Path] = (), **variables: str) -> dict:
+    """The environment of a process started from Python: this repository first on
+    PYTHONPATH (then ``paths``), no MPI job variables, so that a child of an ``mpirun`` rank
+    starts as a singleton, and ``variables`` set (e.g. XDG_CACHE_HOME)."""
     env = {k: v for k, v in os.environ.items()
            if not k.startswith(("OMPI_COMM", "OMPI_MCA_orte", "PMIX_", "PMI_", "PRTE_"))
            or k.startswith("OMPI_ALLOW")}
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(ROOT), *map(str, paths), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env.update(variables)
     return env
 
 

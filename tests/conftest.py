@@ -2,15 +2,19 @@
 from __future__ import annotations
 
 import importlib.util
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from rftc_fem.script_runs import child_env
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
+MPIRUN_VARS = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+               "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+"""What ``mpirun`` needs in a child's environment here: run as root, more ranks than cores."""
 
 
 def load_script(name: str):
@@ -28,8 +32,7 @@ def run_script(name: str, *args: str, ranks: int = 1, timeout: float = 900.0,
                check: bool = True) -> subprocess.CompletedProcess:
     """Run scripts/<name>.py under ``python -m mpi4py`` (so one failing rank aborts all);
     ``name`` as in ``load_script``."""
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
+    env = child_env(**MPIRUN_VARS)
     cmd = [sys.executable, "-m", "mpi4py", str(SCRIPTS / f"{name}.py"), *args]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks), *cmd]

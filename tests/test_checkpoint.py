@@ -8,7 +8,6 @@ contact history) must differ, so that the comparison can see a missing piece.
 from __future__ import annotations
 
 import json
-import os
 import re
 import signal
 import subprocess
@@ -28,6 +27,7 @@ from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.contact import Contact, ContactPair, RigidSurface
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.script_runs import child_env
 from rftc_fem.simulation import Simulation
 
 DEPLOY = ["--quick", "--no-progress", "--pictures", "--contact", "on", "--thermal", "on",
@@ -141,7 +141,7 @@ def test_sigkill_leaves_a_loadable_checkpoint(tmp_path):
     loads, and a restart from it matches the uninterrupted run."""
     a, k = tmp_path / "a", tmp_path / "k"
     run_script("deploy_array", *DEPLOY, "--checkpoint-every", "5", "--out", str(a))
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = child_env()
     cmd = [sys.executable, str(SCRIPTS / "deploy_array.py"), *DEPLOY, "--t-end", "5",
            "--checkpoint-every", "1", "--out", str(k)]
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,

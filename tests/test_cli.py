@@ -5,7 +5,6 @@ second; the few that run a scene use the smallest one.
 """
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -16,12 +15,12 @@ import numpy as np
 import pytest
 from petsc4py import PETSc
 
-from conftest import ROOT, SCRIPTS
+from conftest import MPIRUN_VARS, ROOT, SCRIPTS
 
 from rftc_fem import cli, io
+from rftc_fem.script_runs import child_env
 
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-           OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
+ENV = child_env(**MPIRUN_VARS)
 
 
 def run_script(name, *args, ranks=1, timeout=600.0, check=True):

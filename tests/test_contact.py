@@ -4,7 +4,6 @@ Scenes in contact_case.py: a 0.5 m square plate (rho h = 5.4 kg/m^2, 2x2 cells, 
 points per cell) on a rigid plane or on an equal plate; eps_N = eps_T = 1e5 N/m^3 (Sec. 7.2).
 """
 import json
-import os
 import subprocess
 import sys
 from math import comb
@@ -24,8 +23,9 @@ from rftc_fem.joints import RigidBodyTerm
 from rftc_fem.newton import NewtonSolver
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.rigid import RigidBody
+from rftc_fem.script_runs import child_env
 
-from conftest import ROOT
+from conftest import MPIRUN_VARS, ROOT
 
 G, EPS, MAT = cc.G, cc.EPS, cc.MAT
 
@@ -405,8 +405,7 @@ def test_stick_slip_cycle():
 # -- MPI ------------------------------------------------------------------------------
 @pytest.mark.parametrize("case", ["incline", "drop"])
 def test_mpi_matches_serial(case):
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
+    env = child_env(**MPIRUN_VARS)
     script = str(ROOT / "tests" / "contact_case.py")
     out = {}
     for ranks in (1, 2):

@@ -1,7 +1,6 @@
 """Hinges, torsional springs, guide wires and prescribed motion (rftc_fem/hinges.py,
 rftc_fem/nodal_energy.py)."""
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +12,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from conftest import MPIRUN_VARS
 from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
@@ -25,6 +25,7 @@ from rftc_fem.newton import NewtonSolver
 from rftc_fem.nodal_energy import EdgeMoment, TorsionalSpring
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.probes import PlateProbes
+from rftc_fem.script_runs import child_env
 from rftc_fem.simulation import Simulation, solve_static
 
 MAT = PlateMaterial(E=1e9, nu=0.3, rho=10.0, thickness=0.01)
@@ -160,8 +161,7 @@ def test_point_driven_along_a_wire_follows_the_drive():
 @pytest.mark.mpi
 def test_spring_hinge_serial_and_two_ranks_agree(tmp_path):
     root = Path(__file__).resolve().parents[1]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=f"{root}:{root / 'tests'}")
+    env = child_env([root / "tests"], **MPIRUN_VARS)
     out = {}
     for ranks in (1, 2):
         path = tmp_path / f"r{ranks}.json"

@@ -9,7 +9,6 @@ Run as ``python tests/test_outputs.py OUT`` it writes the two-plate scene into O
 from __future__ import annotations
 
 import logging
-import os
 import signal
 import subprocess
 import sys
@@ -25,11 +24,13 @@ import ufl
 from dolfinx import fem
 from mpi4py import MPI
 
+from conftest import MPIRUN_VARS
 from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.elements import hermite_interpolate, vertex_dofs
 from rftc_fem.io import FieldsXDMF
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.script_runs import child_env
 
 ROOT = Path(__file__).resolve().parents[1]
 MAT = PlateMaterial(E=7.0e4, nu=0.3, rho=2.7e3, thickness=0.01)
@@ -232,8 +233,7 @@ def test_fields_xdmf_is_valid_xdmf3_with_every_data_item_present(written):
 @pytest.mark.mpi
 def test_serial_and_two_ranks_write_the_same_file(written, tmp_path):
     out, _ = written
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
+    env = child_env(**MPIRUN_VARS)
     subprocess.run(["mpirun", "-n", "2", sys.executable, "-m", "mpi4py", __file__,
                     str(tmp_path)], cwd=ROOT, env=env, check=True, capture_output=True,
                    timeout=600)
@@ -253,7 +253,7 @@ def test_killed_run_keeps_every_written_time_and_prints_no_compiler_lines(tmp_pa
     """SIGKILL a scene after some output times: fields.xdmf then lists only times whose
     data is complete, and meshio reads them all. The run compiles every form afresh (an
     empty JIT cache) at the default log level, and no gcc line reaches the console."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT), XDG_CACHE_HOME=str(tmp_path / "cache"))
+    env = child_env(XDG_CACHE_HOME=str(tmp_path / "cache"))
     out = tmp_path / "run"
     script = ROOT / "scripts" / "checks" / "heavy_cantilever.py"
     proc = subprocess.Popen([sys.executable, str(script), "--quick", "--t-end", "100",

@@ -8,7 +8,6 @@ y-extent cancels), and int (1 - c_s) dA = sum_i (1 - c_i) int phi_i dA = the sha
 area exactly, because int phi_i dA is the footprint's area on a uniform grid.
 """
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -18,11 +17,13 @@ import pytest
 import ufl
 from mpi4py import MPI
 
+from conftest import MPIRUN_VARS
 from forms.heat import ThermalMaterial
 from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.rigid import RigidBody
+from rftc_fem.script_runs import child_env
 from rftc_fem.shadow import ShadowCaster, box_triangles, polygon_area, shadowed_areas
 from rftc_fem.thermal import Sun, ThermalPlate
 
@@ -177,8 +178,7 @@ def oblique_case() -> dict:
 def test_serial_and_two_ranks_agree_at_every_node(tmp_path):
     """The same c_s at every node on 1 and 2 ranks, the ghosts' equal to their owners'."""
     root = Path(__file__).resolve().parents[1]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=f"{root}:{root / 'tests'}")
+    env = child_env([root / "tests"], **MPIRUN_VARS)
     out = {}
     for ranks in (1, 2):
         path = tmp_path / f"r{ranks}.json"

@@ -75,6 +75,7 @@ from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha  # noqa: E402
 from rftc_fem.newton import NewtonSolver  # noqa: E402
 from rftc_fem.plate import Plate, rectangle  # noqa: E402
 from rftc_fem.probes import PlateProbes  # noqa: E402
+from rftc_fem.script_runs import child_env  # noqa: E402
 from rftc_fem.simulation import Simulation, solve_static  # noqa: E402
 
 GEOMETRY = dict(L=1.0, b=0.25, h=0.01, E=70e9, nu=0.0, rho=2700.0)
@@ -359,9 +360,8 @@ def exudyn_dynamic(nx: int, ny: int, alpha: float, spp: int, periods: float, rho
 def jit_cold() -> float:
     """Wall time of a tiny run of ours in a fresh process with an empty JIT cache."""
     with tempfile.TemporaryDirectory(prefix="bench_exudyn_ffcx_") as tmp:
-        env = dict(os.environ, XDG_CACHE_HOME=tmp,
-                   PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-        res = subprocess.run([sys.executable, __file__, "--jit-worker"], env=env,
+        res = subprocess.run([sys.executable, __file__, "--jit-worker"],
+                             env=child_env(XDG_CACHE_HOME=tmp),
                              capture_output=True, text=True, check=True)
     return float(res.stdout.strip().splitlines()[-1])
 

@@ -32,7 +32,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -57,6 +56,7 @@ from rftc_fem.assembly import MonolithicSystem  # noqa: E402
 from rftc_fem.newton import NewtonSolver  # noqa: E402
 from rftc_fem.plate import Plate, rectangle  # noqa: E402
 from rftc_fem.probes import PlateProbes  # noqa: E402
+from rftc_fem.script_runs import child_env  # noqa: E402
 
 CLAMPED_SQUARE = 0.00126532  # w D / (q a^4), Timoshenko & Woinowsky-Krieger Table 35
 DEFAULT_SIZES = (8, 16, 28, 45, 64, 90)  # 972 ... 99372 DOFs
@@ -375,13 +375,9 @@ def kernel_study(n: int, repeat: int, out: Path) -> list[dict]:
 
 # ## Driver: serial in this process, 2 ranks in a subprocess, merged
 def _clean_env() -> dict:
-    """Environment for a child mpirun/python: without this singleton's OpenMPI/PMIx state."""
-    env = {k: v for k, v in os.environ.items()
-           if not (k.startswith(("OMPI_", "PMIX_", "PRTE_")) and "ALLOW_RUN_AS_ROOT" not in k)}
-    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
-    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
+    """Environment for a child mpirun/python: without this singleton's OpenMPI/PMIx state,
+    allowed to run as root."""
+    return child_env(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
 
 
 def run_dolfinx(sizes, repeat, models) -> list[dict]:

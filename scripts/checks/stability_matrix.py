@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -585,8 +584,10 @@ def run_matrix(out: Path, quick: bool, only: str | None, timeout: float,
                check_only: bool = False) -> list[dict]:
     """Run every selected case in a child process (``check_only``: reuse the outputs already
     in ``out``), check its outputs, write matrix.csv."""
+    from rftc_fem.script_runs import child_env   # the driver itself loads no DOLFINx
+
     out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = child_env()
     rows, results = [], {}
     for case in CASES:
         if only and only not in case.name:
