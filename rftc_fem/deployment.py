@@ -44,7 +44,7 @@ from .rigid import RigidBody
 from .shadow import ShadowCaster
 from .simulation import Simulation
 from .tables import SEC72
-from .thermal import HeatModel, SunRise, ThermalPlate
+from .thermal import HeatModel, ThermalPlate
 
 DRIVES = {name: tuple(f * t for t in SEC72["drive_times"])
           for name, f in (("basic", 1.0), ("fast", 0.5), ("slow", 1.5))}
@@ -182,13 +182,12 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
                geometry: ArrayGeometry | None = None, contact: ContactSettings | None = None,
                *, nx: int = 4, ny: int = 2, drive_name: str = "basic",
                drive_times: tuple[float, float, float] | None = None, rho_inf: float = 0.6,
-               shadowing: bool = True, sun_rise: float = 0.0, satellite_mass: float = 2000.0,
+               shadowing: bool = True, satellite_mass: float = 2000.0,
                satellite_inertia=(200.0, 200.0, 200.0), prefix: str = "rftc_") -> Deployment:
     """Build the Sec. 7.2 scene: the panels of ``material`` folded as ``geometry``, their
-    ``heat`` model (None or model rfc: no temperatures), the satellite (``shadowing``: its
+    ``heat`` model (None or model rfc: no temperatures; its ``sun_rise``), the satellite (``shadowing``: its
     shadow on the panels), hinges, guide wires and the drive of Eq. (55) (``drive_times``:
-    (t1, t2, t3) instead of those of ``drive_name``), and ``contact`` (None: none);
-    ``sun_rise`` > 0: the solar flux rises over that time (s) (``thermal.SunRise``)."""
+    (t1, t2, t3) instead of those of ``drive_name``), and ``contact`` (None: none)."""
     if drive_name not in DRIVES:
         raise ValueError(f"drive must be one of {tuple(DRIVES)}, got {drive_name!r}")
     if int(ny) != ny or ny < 2 or ny % 2:
@@ -213,8 +212,6 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
     model = heat.model
     thermals = [scene.add(heat.on(p)) for p in panels] if model != "rfc" else []
     thermal_on = bool(thermals) and thermals[0].enabled
-    if thermal_on and sun_rise > 0.0:
-        scene.add(SunRise(thermals, sun_rise))
     # hinges, guide wires and the drive of Eq. (55)
     hinges, wires, drv = _constraints(geo, panels, sat_term, times)
     for c in (*hinges, *wires, drv):
@@ -241,7 +238,8 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
                 "panel_length": geo.panel_length, "width": geo.width,
                 "nx": nx, "ny": ny, "rho_inf": rho_inf, "shadowing": shadow is not None,
                 "sun_direction": None if heat.sun is None else heat.sun.direction,
-                "heat_variant": heat.variant, "theta": heat.theta, "sun_rise_s": sun_rise}
+                "heat_variant": heat.variant, "theta": heat.theta,
+                "sun_rise_s": heat.sun_rise}
     if contact_term is not None:
         cl = contact_term.pairs[0].law
         switches.update({"strs": "on" if contact.strs else "off", "eps_n": cl.eps_n,

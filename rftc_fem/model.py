@@ -16,7 +16,8 @@ role (protocol)           what the model does with it
 :class:`Integrator`       is time-stepped state: ``prepare(h)`` / ``update()`` /
                           ``restore()`` of every step; :class:`Integrated`:
                           ``time_integrators()`` of a part that has some
-:class:`TimeDependent`    ``set_time(t_new)`` before each step (prescribed motions, drives)
+:class:`TimeDependent`    ``set_time(t_new)`` before each step (prescribed motions, drives,
+                          a rising sun)
 :class:`AfterStep`        ``after_step(t)`` after each accepted step (the shadow, Eq. 36)
 :class:`StepLimiter`      ``max_step()``: the largest step the trial state admits (contact)
 ``checkpoint.Stateful``   a state holder checkpointed with the run (when the part is neither

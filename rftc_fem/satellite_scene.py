@@ -29,11 +29,11 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
     sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
     heat = HeatModel(model=args.model, material=options.thermal_material(args), sun=sun,
                      space=args.temperature_space, variant=args.heat_variant,
-                     theta=args.theta)
+                     theta=args.theta, sun_rise=args.sun_rise)
     sat = satellite(comm, options.plate_material(args), heat, args.length, args.width,
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
                     hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
-                    shadowing=args.shadow == "on", sun_rise=args.sun_rise)
+                    shadowing=args.shadow == "on")
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))
 

@@ -18,7 +18,7 @@ from .probes import PlateProbes
 from .rigid import RigidBody
 from .shadow import ShadowCaster
 from .simulation import Simulation
-from .thermal import HeatModel, SunRise, ThermalPlate
+from .thermal import HeatModel, ThermalPlate
 
 
 @dataclass
@@ -117,17 +117,16 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
               width: float = 1.0, nx: int = 16, ny: int = 2, *, rho_inf: float = 0.6,
               prescribed_motion=None, hub_mass: float = 2000.0,
               hub_inertia=(200.0, 200.0, 200.0), shadowing: bool = False,
-              sun_rise: float = 0.0, prefix: str = "rftc_") -> Satellite:
+              prefix: str = "rftc_") -> Satellite:
     """Table 1 satellite with the array's ``heat`` model (rftc | rfct | rfc).
 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
     (Sec. 7.1.3); otherwise the hub floats freely. ``shadowing``: the hub (a 2 m cube) casts
     its shadow on the array (c_s of Eq. 36, rftc_fem/shadow.py), updated after each accepted
-    step; with the sun's in-plane component toward the hub it covers the root region.
-    ``sun_rise`` > 0: the solar flux rises linearly over that time (s) instead of switching
-    on at t = 0 (``thermal.SunRise``). Probes: P at the array's free corner (P.w in the hub
-    frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular velocity about y_c), plus
-    the clamp's constraint residual.
+    step; with the sun's in-plane component toward the hub it covers the root region. The
+    sun rises as ``heat.sun_rise`` says (``thermal.ThermalPlate``). Probes: P at the array's
+    free corner (P.w in the hub frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular
+    velocity about y_c), plus the clamp's constraint residual.
     """
     parts = hub_and_array(comm, material, length, width, nx, ny, hub_mass=hub_mass,
                           hub_inertia=hub_inertia)
@@ -139,8 +138,6 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     array = scene.plate(plate)
     scene.body(parts.hub_term)
     thermal = scene.add(heat.on(plate))
-    if sun_rise > 0.0 and thermal.enabled:
-        scene.add(SunRise([thermal], sun_rise))
     scene.add(parts.clamp)
     shadow = None
     if shadowing and thermal.enabled:

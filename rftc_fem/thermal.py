@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import ufl
@@ -69,8 +68,8 @@ class Sun:
 class HeatModel:
     """The heat model of a scene's plates (Sec. 4): ``model`` rftc | rfct | rfc (no
     temperatures), the ``material`` and the ``sun``, the space of [T0, T1], the T1 equation
-    (``variant``, Eq. 47), the theta-method's ``theta`` (Eq. 68) and the ambient temperature
-    T_a of the emission."""
+    (``variant``, Eq. 47), the theta-method's ``theta`` (Eq. 68), the ambient temperature
+    T_a of the emission and the ``sun_rise`` time (s; 0: the sun switched on at t = 0)."""
 
     model: str = "rftc"
     material: ThermalMaterial | None = None
@@ -79,13 +78,15 @@ class HeatModel:
     variant: str = "galerkin"
     theta: float = 0.5
     ambient_temperature: float = 0.0
+    sun_rise: float = 0.0
 
     def on(self, plate: Plate, **loads) -> ThermalPlate:
         """The ThermalPlate of ``plate`` (``loads``: ThermalPlate's prescribed fluxes and
         source)."""
         return ThermalPlate(plate, self.material, model=self.model, sun=self.sun,
                             space=self.space, variant=self.variant, theta=self.theta,
-                            ambient_temperature=self.ambient_temperature, **loads)
+                            ambient_temperature=self.ambient_temperature,
+                            sun_rise=self.sun_rise, **loads)
 
 
 def temperature_space(msh, space: str = DEFAULT_SPACE) -> fem.FunctionSpace:
@@ -150,28 +151,36 @@ class ThermalPlate:
     fluxes independent of the geometry (W/m^2); ``source``: Q_T (W/m^3);
     ``ambient_temperature``: T_a of the emission (K). ``shadow`` (c_s) is a Q1 field, 1.
 
-    Time-dependent loads (an eclipse, a varying flux): set ``solar_flux``, ``prescribed_top``,
-    ``prescribed_bottom`` or ``source`` (``fem.Constant``, the values at t_{n+1}) in the
-    simulation's ``before_step`` hooks (``f(t_new)``); the load at t_n of the theta-method keeps the value
-    of the last accepted step (``HeatIntegrator.loads``).
+    ``sun_rise`` > 0: the solar flux rises linearly from 0 to S0 over that time (s) instead
+    of switching on at t = 0 (``set_time``, the TimeDependent role of a Model part). A sun
+    that rises slowly against the structure's periods loads it quasi-statically: the
+    vibration a sudden start excites (a step of the thermal moment) is then absent.
+
+    Other time-dependent loads (an eclipse, a varying flux): set ``solar_flux``,
+    ``prescribed_top``, ``prescribed_bottom`` or ``source`` (``fem.Constant``, the values at
+    t_{n+1}) in the simulation's ``before_step`` hooks (``f(t_new)``); the load at t_n of the
+    theta-method keeps the value of the last accepted step (``HeatIntegrator.loads``).
     """
 
     def __init__(self, plate: Plate, material: ThermalMaterial, model: str = "rftc",
                  sun: Sun | None = None, space: str = DEFAULT_SPACE,
                  variant: str = "galerkin", theta: float = 0.5, prescribed_top: float = 0.0,
                  prescribed_bottom: float = 0.0, source: float = 0.0,
-                 ambient_temperature: float = 0.0) -> None:
+                 ambient_temperature: float = 0.0, sun_rise: float = 0.0) -> None:
         if model not in MODELS:
             raise ValueError(f"thermal model must be one of {MODELS}, got {model!r}")
         if variant not in heat_forms.VARIANTS:
             raise ValueError(f"heat variant must be one of {heat_forms.VARIANTS}, got {variant!r}")
         if not ambient_temperature >= 0.0:
             raise ValueError(f"ambient_temperature must be >= 0 K, got {ambient_temperature!r}")
+        if not sun_rise >= 0.0:
+            raise ValueError(f"sun rise duration must be >= 0 s, got {sun_rise!r}")
         self.plate = plate
         self.material = material
         self.model = model
         self.variant = variant
         self.sun = sun or Sun(0.0)
+        self.sun_rise = float(sun_rise)
         self.space_name = space
         msh = plate.mesh
         self.T = None
@@ -182,7 +191,8 @@ class ThermalPlate:
         self.T = fem.Function(self.V, name=f"{plate.name}_T")
         self.integrator = HeatIntegrator(self.T, theta, plate.r)
         plate.T0, plate.T1 = self.T[0], self.T[1]
-        self.solar_flux = fem.Constant(msh, float(self.sun.flux))
+        # a rising sun's flux at t0 is the risen fraction at t0: none
+        self.solar_flux = fem.Constant(msh, float(self.sun.flux) * self._risen(0.0))
         self.sun_direction = fem.Constant(msh, self.sun.direction)
         self.prescribed_top = fem.Constant(msh, float(prescribed_top))
         self.prescribed_bottom = fem.Constant(msh, float(prescribed_bottom))
@@ -204,6 +214,15 @@ class ThermalPlate:
     def enabled(self) -> bool:
         """False for the RFC model (no temperature unknowns)."""
         return self.T is not None
+
+    def _risen(self, t: float) -> float:
+        """The fraction min(1, t / sun_rise) of S0 the sun gives at t (1 without a rise)."""
+        return min(1.0, max(0.0, t) / self.sun_rise) if self.sun_rise > 0.0 else 1.0
+
+    def set_time(self, t: float) -> None:
+        """S0(t) = S0 min(1, t / sun_rise) for the step ending at t (with a sun rise)."""
+        if self.enabled and self.sun_rise > 0.0:
+            self.solar_flux.value = float(self.sun.flux) * self._risen(t)
 
     # -- the heat equations ---------------------------------------------------------------
     def view_factors(self, r):
@@ -299,29 +318,6 @@ class ThermalPlate:
         return self.V.dofmap.index_map.size_global * self.V.dofmap.index_map_bs
 
 
-class SunRise:
-    """The solar flux of ``thermals`` rising linearly from 0 to S0 over ``duration`` (s),
-    instead of switching on at t = 0 (TimeDependent role of a Model). A sun that rises slowly
-    against the structure's periods loads it quasi-statically: the vibration a sudden
-    start excites (a step of the thermal moment) is then absent."""
-
-    def __init__(self, thermals: Sequence[ThermalPlate], duration: float) -> None:
-        if not duration > 0.0:
-            raise ValueError(f"sun rise duration must be positive, got {duration!r}")
-        self.thermals = [th for th in thermals if th.enabled]
-        self.duration = float(duration)
-        self.flux = [float(th.solar_flux.value) for th in self.thermals]
-        self.set_time(0.0)
-        for th in self.thermals:
-            th.integrator.hold_loads()   # the load at t0 is the risen fraction at t0: none
-
-    def set_time(self, t: float) -> None:
-        """S0(t) = S0 min(1, t / duration) for the step ending at t."""
-        f = min(1.0, max(0.0, t) / self.duration)
-        for th, s0 in zip(self.thermals, self.flux):
-            th.solar_flux.value = s0 * f
-
-
 def coupled_residuals(plate: Plate, thermal: ThermalPlate, alpha, gravity=None):
     """(unknowns, residuals) of the monolithic plate + heat system (Eq. 69)."""
     F_r = plate.dynamic_residual(alpha.acceleration, alpha.velocity, gravity=gravity)
@@ -340,7 +336,8 @@ def staggered_simulation(plate: Plate, thermal: ThermalPlate, alpha, bcs, gravit
     mech = MonolithicSystem(
         [plate.r], [plate.dynamic_residual(alpha.acceleration, alpha.velocity, gravity)], bcs)
     stages = [NewtonSolver(heat, prefix=prefix + "heat_"), NewtonSolver(mech, prefix=prefix)]
-    return Simulation(mech, [alpha, thermal.integrator], stages=stages)
+    return Simulation(mech, [alpha, thermal.integrator], before_step=[thermal.set_time],
+                      stages=stages)
 
 
 COUPLINGS = ("monolithic", "staggered")

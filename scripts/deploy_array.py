@@ -92,7 +92,7 @@ def main(args: argparse.Namespace) -> dict:
                         theta0=np.deg2rad(args.theta0), stowed=args.stowed,
                         hinge_x=1.0 + face_gap)
     heat = HeatModel(model=model, material=heat_mat, sun=sun, space=args.temperature_space,
-                     variant=args.heat_variant, theta=args.theta)
+                     variant=args.heat_variant, theta=args.theta, sun_rise=args.sun_rise)
     law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
                      mu_d=args.mu_s if args.mu_d is None else args.mu_d)
     contact = ContactSettings(law, points=args.contact_points, hinge_band=args.hinge_band,
@@ -101,7 +101,6 @@ def main(args: argparse.Namespace) -> dict:
                        drive_name=args.drive,
                        drive_times=tuple(args.drive_times) if args.drive_times else None,
                        rho_inf=args.rho_inf, shadowing=args.shadow == "on",
-                       sun_rise=args.sun_rise,
                        satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia))
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):

@@ -15,7 +15,7 @@ from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.probes import PlateProbes
 from rftc_fem.simulation import Simulation
-from rftc_fem.thermal import Sun, SunRise, ThermalPlate
+from rftc_fem.thermal import Sun, ThermalPlate
 
 H, RHO, C, K = 0.01, 36.8, 921.0, 1.5   # paper Sec. 6.1 plate
 RCH = RHO * C * H
@@ -96,14 +96,13 @@ def test_eclipse_entry_leaves_radiation_only(theta):
 
 
 def test_sun_rise_is_integrated_exactly_from_zero():
-    """SunRise(duration t_r): S(t) = S0 min(1, t/t_r), no emission. T0 = S0 t^2/(2 t_r rho c h)
+    """sun_rise = t_r: S(t) = S0 min(1, t/t_r), no emission. T0 = S0 t^2/(2 t_r rho c h)
     up to t_r and S0 (t - t_r/2)/(rho c h) after it, which the trapezoidal rule gives exactly
     (a linear load, the kink at a step boundary) -- only if the load at t_0 is S(0) = 0; the
-    flux of the constructor (S0) there would add S0 dt/(2 rho c h) to every later T0."""
+    sun's flux S0 there would add S0 dt/(2 rho c h) to every later T0."""
     t_r, dt = 1.0, 0.05
-    th = ThermalPlate(_plate(), ThermalMaterial(K, C, absorptivity_bottom=0.0), model="rfct",
-                      sun=Sun(S0))
-    sun = SunRise([th], t_r)
+    mat = ThermalMaterial(K, C, absorptivity_bottom=0.0)
+    th = ThermalPlate(_plate(), mat, model="rfct", sun=Sun(S0), sun_rise=t_r)
     system = MonolithicSystem([th.T], [th.residual()])
     probes = PlateProbes(th.plate.mesh, {"P": (0.3, 0.2)}, th.quantities())
     rows = []
@@ -112,11 +111,11 @@ def test_sun_rise_is_integrated_exactly_from_zero():
         v = probes.values()
         rows.append([t, *([] if v is None else v)])
 
-    sim = Simulation(system, [th.integrator], before_step=[sun.set_time], after_step=[record])
+    sim = Simulation(system, [th.integrator], before_step=[th.set_time], after_step=[record])
     assert sim.run(0.0, 2.0 * t_r, dt).status == "completed"
     rows = MPI.COMM_WORLD.bcast(rows if MPI.COMM_WORLD.rank == 0 else None, root=0)
     t, T0 = np.array(rows)[:, 0], np.array(rows)[:, 1]
     exact = np.where(t <= t_r, S0 * t**2 / (2.0 * t_r), S0 * (t - 0.5 * t_r)) / RCH
     assert np.abs(T0 - exact).max() < 1e-9 * exact.max()
     with pytest.raises(ValueError, match="sun rise"):
-        SunRise([th], 0.0)
+        ThermalPlate(_plate(), mat, model="rfct", sun=Sun(S0), sun_rise=-1.0)
