@@ -12,7 +12,8 @@ from .plate import Plate, rectangle
 from .probes import PlateProbes
 from .shadow import ShadowCaster
 from .simulation import Simulation, solve_static
-from .thermal import staggered_simulation, Sun, ThermalPlate, temperature_space, thermal_simulation
+from .thermal import Sun, ThermalPlate, temperature_space
+from .thermal_scene import staggered_simulation, thermal_simulation
 
 __all__ = ["AlphaParameters", "ArrayGeometry", "BodyDynamics", "Model", "PlateDynamics", "Contact", "ContactPair", "EdgeMoment",
            "FixedPoint", "GeneralizedAlpha", "GuideWire", "Hinge", "PrescribedDisplacement", "ShadowCaster",

@@ -26,7 +26,8 @@ from forms.plate import PlateMaterial
 from . import cli
 from .plate import Plate, rectangle
 from .tables import SEC6_PLATE, SEC62_FLUX, TABLE1
-from .thermal import COUPLINGS, DEFAULT_SPACE, SPACES
+from .thermal import DEFAULT_SPACE, SPACES
+from .thermal_scene import COUPLINGS
 
 FACES = ("each", "both")
 

@@ -41,7 +41,8 @@ from rftc_fem.options import (add_flux_arguments, add_plate_arguments, apply_flu
                               thermal_material)
 from rftc_fem.probes import PlateProbes
 from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
-from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
+from rftc_fem.thermal import Sun, ThermalPlate
+from rftc_fem.thermal_scene import thermal_simulation
 
 T_END, DT = 30.0, 0.02
 

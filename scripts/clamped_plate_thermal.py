@@ -35,7 +35,8 @@ from rftc_fem import cli
 from rftc_fem.options import add_plate_arguments, build_plate, thermal_material
 from rftc_fem.probes import PlateProbes
 from rftc_fem.runner import Plot, SceneOutput, Stepping, run_scene
-from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
+from rftc_fem.thermal import Sun, ThermalPlate
+from rftc_fem.thermal_scene import thermal_simulation
 
 T_END, DT = 10.0, 0.01
 

@@ -21,7 +21,8 @@ from rftc_fem.newton import NewtonSolver
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.probes import PlateProbes
 from rftc_fem.simulation import solve_static
-from rftc_fem.thermal import Sun, ThermalPlate, coupled_residuals
+from rftc_fem.thermal import Sun, ThermalPlate
+from rftc_fem.thermal_scene import coupled_residuals
 
 E, ALPHA, H = 1.93e9, 2.3e-5, 0.01
 

@@ -36,7 +36,8 @@ from rftc_fem import cli, compat
 from rftc_fem.options import (add_flux_arguments, add_plate_arguments, apply_flux, build_plate,
                               thermal_material)
 from rftc_fem.probes import PlateProbes
-from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
+from rftc_fem.thermal import Sun, ThermalPlate
+from rftc_fem.thermal_scene import thermal_simulation
 
 
 def _scene(args):

@@ -460,7 +460,8 @@ def eclipse(out: Path, quick: bool) -> None:
     from rftc_fem.probes import PlateProbes
     from rftc_fem.runner import SceneOutput, Stepping, run_scene
     from rftc_fem.tables import SEC62_FLUX
-    from rftc_fem.thermal import Sun, ThermalPlate, thermal_simulation
+    from rftc_fem.thermal import Sun, ThermalPlate
+    from rftc_fem.thermal_scene import thermal_simulation
 
     e = ECLIPSE
     t_end, dt = e["t_s"] + (4.0 if quick else 16.0), 0.02
