@@ -333,7 +333,7 @@ def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(name)
 
 
-def status_code(summary: object) -> int:
+def status_code(summary: dict | None) -> int:
     """Exit status of a finished run from its summary's status (0 only for "completed")."""
     if not isinstance(summary, dict) or summary.get("status", "completed") == "completed":
         return EXIT_OK

@@ -13,6 +13,7 @@ from typing import Mapping, Sequence
 
 import h5py
 import numpy as np
+import ufl
 from dolfinx import fem
 from mpi4py import MPI
 
@@ -116,7 +117,7 @@ class PlateFields:
     material coordinates, so what rank 0 gets does not depend on the partition.
     """
 
-    def __init__(self, plate, scalars: dict[str, object] | None = None) -> None:
+    def __init__(self, plate, scalars: dict[str, ufl.core.expr.Expr] | None = None) -> None:
         msh = plate.mesh
         self.comm = msh.comm
         self.name = plate.name
@@ -302,6 +303,8 @@ def plot_probes(history: Mapping[str, np.ndarray], out_png: Path, columns: Seque
     """One subplot per probe column of ``history`` ({"t" or probe name: values}, as
     :func:`read_probes` or a run returns it) against t (rank-0 helper); ``stopped_at``: the
     time a run that did not reach its end stopped, said in the title."""
+    # imported here, not with the module: every run imports this module, only a plot needs
+    # pyplot (0.3 s), and its off-screen backend is chosen only when a figure is drawn
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -13,6 +13,7 @@ import numpy as np
 import ufl
 from dolfinx import fem, mesh as dmesh
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from forms import plate as plate_forms
 from forms.plate import PlateMaterial
@@ -123,7 +124,6 @@ class Plate:
     def initial_acceleration(self, bcs: Sequence[fem.DirichletBC], gravity=None,
                              velocity: fem.Function | None = None) -> np.ndarray:
         """Consistent qdd_0 from M qdd_0 = Q_g - Q_e(q_0) - C qd_0 (Eq. 17), zero on ``bcs``."""
-        from petsc4py import PETSc
         m = self.c
         u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
         zero = ufl.as_vector([0.0, 0.0, 0.0])

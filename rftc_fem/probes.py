@@ -1,15 +1,11 @@
 """Point probes on plates: r and derived quantities at material points, gathered on rank 0."""
 from __future__ import annotations
 
-from typing import Callable
-
 import numpy as np
 import ufl
 from mpi4py import MPI
 
 from . import compat
-
-Quantity = Callable[..., object]  # (r, X) -> UFL scalar
 
 
 class PlateProbes:

@@ -27,6 +27,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from dolfinx import common
 from mpi4py import MPI
+from tqdm import tqdm
 
 from . import checkpoint, cli, io, profiling
 from .simulation import Simulation
@@ -200,7 +201,6 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
     sim.after_step.append(after)
     bar = None
     if progress and comm.rank == 0:
-        from tqdm import tqdm
         bar = tqdm(total=t_end - t0, initial=t_start - t0, unit="s", desc=scene,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} s "
                               "[{elapsed}<{remaining}]")

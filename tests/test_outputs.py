@@ -55,9 +55,8 @@ def _scene(comm: MPI.Comm):
               initial=lambda X: ufl.as_vector([X[0] + OFFSET[0], X[1] + OFFSET[1], OFFSET[2]]))
     Xa = ufl.SpatialCoordinate(a.mesh)
     p = fem.Function(compat.dg0_space(b.mesh))
-    q = p.function_space.element.interpolation_points
     p.interpolate(compat.expression(ufl.SpatialCoordinate(b.mesh)[0],
-                                    q() if callable(q) else q))
+                                    compat.interpolation_points(p.function_space)))
     return a, b, {"a": {"T0": Xa[0] + 2.0 * Xa[1]}, "b": {"pressure": p}}
 
 
