@@ -379,6 +379,10 @@ RUNS["s713_rftc_hub_shadow"] = Run("maneuver", ("--model", "rftc", "--shadow", "
 RUNS["s713_rfct_sun_rise"] = Run("maneuver", ("--model", "rfct", "--sun-rise", "25",
                                               "--t-end", "100"),
                                  ("--sun-rise", "2", "--t-end", "4"), cost=6)
+# ... and RFTC's first ramp with the sun rising over it (what the stress of claim 7.1.3-f is)
+RUNS["s713_rftc_sun_rise"] = Run("maneuver", ("--model", "rftc", "--sun-rise", "25",
+                                              "--t-end", "30"),
+                                 ("--sun-rise", "2", "--t-end", "3"), cost=2)
 RUNS["s711_rftc_literal"] = Run("satellite_array", ("--model", "rftc", "--heat-variant",
                                                     "literal", *T711), cost=6)
 # the attitude the maneuver ends in: the hub has turned by theta(t_b) of Eq. (54) about y, so
@@ -544,30 +548,66 @@ CLAIMS.append(Claim(
            "few per cent: the paper's RFCT curves, without it, cannot come from a sudden "
            "start of this structure; the paper does not say how its sun starts"))
 
-def _stress_wave(h: "Histories") -> Outcome:
-    pts, _, times, vm = h.fields("s713_rftc", "von_mises_top")
+def _first_ramp_arrivals(h: "Histories", run: str) -> tuple[list[float], float, float]:
+    """Per quarter of the array, root to tip, the first time in the first ramp of Eq. (54)
+    that its largest von Mises stress (top face) reaches half its peak in that ramp; the
+    output interval; the share of all output times whose largest stress is in the root
+    quarter. Raises ValueError if the ramp holds fewer than two outputs."""
+    pts, _, times, vm = h.fields(run, "von_mises_top")
     x = pts[:, 0] - pts[:, 0].min()                   # distance from the root (reference)
     length = float(x.max())
     keep = times > times[0]
-    at_root = np.mean(x[np.argmax(vm[keep], axis=1)] <= 0.25 * length)
+    at_root = float(np.mean(x[np.argmax(vm[keep], axis=1)] <= 0.25 * length))
+    t_s, _ = _maneuver_times()
+    first = keep & (times <= t_s)
+    if first.sum() < 2:
+        raise ValueError(f"{first.sum()} output(s) in the first ramp of {run}")
     bins = np.linspace(0.0, length, 5)
     arrival = []
     for a, b in zip(bins[:-1], bins[1:]):
-        m = (x >= a) & (x <= b)
-        v = vm[:, m].max(axis=1)
-        arrival.append(float(times[np.argmax(v >= 0.5 * v.max())]))
+        v = vm[first][:, (x >= a) & (x <= b)].max(axis=1)
+        arrival.append(float(times[first][np.argmax(v >= 0.5 * v.max())]))
+    return arrival, float(np.min(np.diff(times))), at_root
+
+
+def _stress_wave(h: "Histories") -> Outcome:
+    t_s, _ = _maneuver_times()
+    try:
+        arrival, t_out, at_root = _first_ramp_arrivals(h, "s713_rftc")
+    except ValueError as e:
+        return Outcome(str(e), "not testable", "too few outputs in the first ramp")
+    def listed(a: list[float]) -> str:
+        return ", ".join(f"{v:.3g}" for v in a)
+    measure = (f"largest stress within the root quarter at {at_root:.0%} of the output times; "
+               f"in the first ramp (t <= {t_s:g} s) each quarter, root to tip, first reaches "
+               f"half its peak at t = {listed(arrival)} s (outputs every {t_out:.3g} s)")
+    if "s713_rftc_sun_rise" in h:
+        try:
+            rising = _first_ramp_arrivals(h, "s713_rftc_sun_rise")[0]
+            measure += f"; with the sun rising over t_s: {listed(rising)} s"
+        except ValueError:
+            pass
     outward = all(b >= a for a, b in zip(arrival, arrival[1:]))
-    return Outcome(f"largest stress within the root quarter at {at_root:.0%} of the output "
-                   f"times; half-peak arrival from root to tip at t = "
-                   f"{', '.join(f'{a:.3g}' for a in arrival)} s", verdict(at_root > 0.5 and outward))
+    if outward and arrival[-1] - arrival[0] < t_out:
+        return Outcome(measure, "not testable", "the arrivals lie within one output "
+                       "interval: the fields are written too rarely to see the front move")
+    return Outcome(measure, verdict(at_root > 0.5 and outward))
 
 
 CLAIMS.append(Claim(
     "7.1.3-f", "Sec. 7.1.3, Fig. 17", "the stress concentration mainly occurs at the roots of "
     "the solar array, and the stress wave gradually spreads toward the free edge",
     "von Mises (top face) of fields.xdmf: share of output times whose maximum lies in the "
-    "quarter next to the root (> 50 %), and the time each quarter first reaches half its "
-    "peak, non-decreasing from root to tip", _stress_wave))
+    "quarter next to the root (> 50 %), and, over the first ramp (the paper's 'initially'), "
+    "the time each quarter first reaches half its peak in it, non-decreasing from root to "
+    "tip", _stress_wave,
+    reason="the stress is largest at the root, as the paper says, but no front travels "
+           "from the root outward: the three outer quarters reach half their first-ramp "
+           "peak before the root quarter does. With the sun switched on at t = 0 they do so "
+           "within the first second, since the thermal load reaches the whole array at once; "
+           "with the sun rising over t_s (run s713_rftc_sun_rise) they still do, and peak in "
+           "the middle of the ramp, where the hub's angular acceleration is largest. The root's stress "
+           "keeps growing to the end of the ramp"))
 
 
 # ## Sec. 7.2: deployment of the array (Figs. 20-28)
@@ -936,8 +976,11 @@ def code_key(run: Run, quick: bool) -> str:
     """Hash of everything a run's outputs depend on."""
     import dolfinx
     h = hashlib.sha256()
-    h.update(json.dumps([run.script, run.args, run.quick if quick else None, quick,
-                         dolfinx.__version__, sys.version_info[:2]]).encode())
+    parts = [run.script, run.args, run.quick if quick else None, quick, dolfinx.__version__,
+             sys.version_info[:2]]
+    if os.environ.get("RFTC_JIT_CFLAGS") is not None:   # kernels built with other C flags
+        parts.append(os.environ["RFTC_JIT_CFLAGS"])
+    h.update(json.dumps(parts).encode())
     files = [ROOT / "scripts" / f"{run.script}.py", ROOT / "pyproject.toml"]
     for pkg in ("rftc_fem", "forms", "meshes"):
         files += sorted((ROOT / pkg).glob("*.py"))
