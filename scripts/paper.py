@@ -63,6 +63,7 @@ class Run:
     args: tuple[str, ...] = ()
     quick: tuple[str, ...] = ()
     cost: float = 1.0            # relative wall time, for the longest-first schedule
+    env: tuple[tuple[str, str], ...] = ()   # environment variables of the run
 
 
 @dataclass(frozen=True)
@@ -632,7 +633,12 @@ RUNS["s72_face_desc"] = Run("deploy_array", ("--stowed", "face_desc", *T72_STUDY
 RUNS["s72_face_desc_sts_only"] = Run("deploy_array", ("--stowed", "face_desc", "--strs", "off",
                                                       *T72_STUDY), ("--t-end", "1"), cost=10)
 REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 numbers
-HALF_STEP_72 = ("s72_basic_dt",)                   # ... of those after the drive's end
+# the same run with the kernels' sums in IEEE order: after the drive stops the held array
+# amplifies round-off (docs/deployment.md), so the numbers taken after it carry the spread
+# over this twin and the half step
+RUNS["s72_basic_ieee"] = Run("deploy_array", (), ("--pictures", "1"), cost=40,
+                             env=(("RFTC_JIT_CFLAGS", "-O3 -g0"),))
+AFTER_DRIVE_72 = ("s72_basic_dt", "s72_basic_ieee")  # ... of those after the drive's end
 FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
                       pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
 FIGURES.append(Figure("fig22_gradients", "Fig. 22: T1 at P, B, Q", (
@@ -729,9 +735,9 @@ def _final_gradients(h: "Histories") -> Outcome:
         vals = final(run)
         return Measure((max(vals) - min(vals)) / max(abs(np.mean(vals)), 1e-300), 0.0)
     vals = final("s72_basic")
-    rel = h.over("s72_basic", HALF_STEP_72, spread_of)
+    rel = h.over("s72_basic", AFTER_DRIVE_72, spread_of)
     return Outcome(f"T1 at the end: P {vals[0]:.4g}, B {vals[1]:.4g}, Q {vals[2]:.4g} K/m "
-                   f"(spread {rel} of the mean; error: the half-step run)",
+                   f"(spread {rel} of the mean; error: the half-step run and the IEEE-order twin)",
                    verdict(rel.value + rel.error < 0.05))
 
 
@@ -908,13 +914,13 @@ def _expansion(h: "Histories") -> Outcome:
         """Mean over the last 50 s: the deployed array's vibration averaged out."""
         t, y = h.xy(run, column)
         return Measure(float(np.mean(window(t, y, float(t[-1]) - 50.0, None)[1])), 0.0)
-    u, v = (h.over("s72_basic", HALF_STEP_72, lambda r, c=c: tail_mean(r, c))
+    u, v = (h.over("s72_basic", AFTER_DRIVE_72, lambda r, c=c: tail_mean(r, c))
             for c in ("P.u", "P.v"))
     u0, v0 = tail_mean("s72_no_thermal", "P.u").value, tail_mean("s72_no_thermal", "P.v").value
     ok = (u.value - u.error > 0 and v.value - v.error > 0 and abs(u0) < 0.1 * abs(u.value)
           and abs(v0) < 0.1 * abs(v.value))
-    return Outcome(f"mean over the last 50 s, thermal: u {u} m, v {v} m (error: the half-step "
-                   f"run); no thermal: u {u0:.3g} m, v {v0:.3g} m", verdict(ok))
+    return Outcome(f"mean over the last 50 s, thermal: u {u} m, v {v} m (error: the half-step run "
+                   f"and the IEEE-order twin); no thermal: u {u0:.3g} m, v {v0:.3g} m", verdict(ok))
 
 
 CLAIMS.append(Claim(
@@ -931,9 +937,9 @@ CLAIMS.append(Claim(
 def _after_deployment_amplitude(h: "Histories") -> Outcome:
     t_end = float(h["s72_basic"]["t"][-1])
     t3 = 120.0 if t_end > 120.0 else 0.5 * t_end      # the drive's end (quick runs: half)
-    a = h.over("s72_basic", HALF_STEP_72, lambda r: peak(*window(*h.xy(r, "P.w"), t3, None)))
+    a = h.over("s72_basic", AFTER_DRIVE_72, lambda r: peak(*window(*h.xy(r, "P.w"), t3, None)))
     b = peak(*window(*h.xy("s72_no_thermal", "P.w"), t3, None))
-    return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m (error: the half-step run), "
+    return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m (error: the half-step run and the IEEE-order twin), "
                    f"no thermal {b} m", verdict(a.value - a.error > b.value))
 
 
@@ -978,8 +984,9 @@ def code_key(run: Run, quick: bool) -> str:
     h = hashlib.sha256()
     parts = [run.script, run.args, run.quick if quick else None, quick, dolfinx.__version__,
              sys.version_info[:2]]
-    if os.environ.get("RFTC_JIT_CFLAGS") is not None:   # kernels built with other C flags
-        parts.append(os.environ["RFTC_JIT_CFLAGS"])
+    flags = dict(run.env).get("RFTC_JIT_CFLAGS", os.environ.get("RFTC_JIT_CFLAGS"))
+    if flags is not None:   # kernels built with other C flags
+        parts.append(flags)
     h.update(json.dumps(parts).encode())
     files = [ROOT / "scripts" / f"{run.script}.py", ROOT / "pyproject.toml"]
     for pkg in ("rftc_fem", "forms", "meshes"):
@@ -1014,8 +1021,8 @@ def execute(name: str, run: Run, base: Path, quick: bool) -> dict:
     log.parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     with open(log, "w") as fh:
-        proc = subprocess.run(command(run, out, quick), cwd=ROOT, env=child_env(), stdout=fh,
-                              stderr=subprocess.STDOUT)
+        proc = subprocess.run(command(run, out, quick), cwd=ROOT, env=child_env(**dict(run.env)),
+                              stdout=fh, stderr=subprocess.STDOUT)
     wall = time.perf_counter() - start
     status = "missing summary.json"
     if summary.is_file():
@@ -1216,7 +1223,7 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
               "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in sorted(records, key=lambda r: r["name"]):
         run = RUNS[r["name"]]
-        cmd = " ".join([f"scripts/{run.script}.py", *run.args, *(("--quick", *run.quick) if quick else ())])
+        cmd = " ".join([*(f"{k}='{v}'" for k, v in run.env), f"scripts/{run.script}.py", *run.args, *(("--quick", *run.quick) if quick else ())])
         wt = r.get("wall_time_s")
         path = base / "runs" / r["name"] / "summary.json"
         s = json.loads(path.read_text()) if path.is_file() else {}

@@ -79,8 +79,9 @@ def worker(argv: list[str]) -> None:
     from forms.heat import ThermalMaterial
     from forms.plate import PlateMaterial
     from rftc_fem import profiling
-    from rftc_fem import deployment as dep, thermal
+    from rftc_fem import thermal
     from rftc_fem.deployment import ArrayGeometry, deployment
+    dep = sys.modules["rftc_fem.deployment"]   # the module: rftc_fem exports a function of its name
     from rftc_fem.thermal import Sun
 
     d = a.table1
