@@ -577,6 +577,7 @@ def _stress_wave(h: "Histories") -> Outcome:
         arrival, t_out, at_root = _first_ramp_arrivals(h, "s713_rftc")
     except ValueError as e:
         return Outcome(str(e), "not testable", "too few outputs in the first ramp")
+
     def listed(a: list[float]) -> str:
         return ", ".join(f"{v:.3g}" for v in a)
     measure = (f"largest stress within the root quarter at {at_root:.0%} of the output times; "
@@ -607,8 +608,8 @@ CLAIMS.append(Claim(
            "peak before the root quarter does. With the sun switched on at t = 0 they do so "
            "within the first second, since the thermal load reaches the whole array at once; "
            "with the sun rising over t_s (run s713_rftc_sun_rise) they still do, and peak in "
-           "the middle of the ramp, where the hub's angular acceleration is largest. The root's stress "
-           "keeps growing to the end of the ramp"))
+           "the middle of the ramp, where the hub's angular acceleration is largest. The "
+           "root's stress keeps growing to the end of the ramp"))
 
 
 # ## Sec. 7.2: deployment of the array (Figs. 20-28)
@@ -639,6 +640,7 @@ REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 
 RUNS["s72_basic_ieee"] = Run("deploy_array", (), ("--pictures", "1"), cost=40,
                              env=(("RFTC_JIT_CFLAGS", "-O3 -g0"),))
 AFTER_DRIVE_72 = ("s72_basic_dt", "s72_basic_ieee")  # ... of those after the drive's end
+AFTER_DRIVE_ERROR = "error: the half-step run and the IEEE-order twin"
 FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
                       pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
 FIGURES.append(Figure("fig22_gradients", "Fig. 22: T1 at P, B, Q", (
@@ -737,7 +739,7 @@ def _final_gradients(h: "Histories") -> Outcome:
     vals = final("s72_basic")
     rel = h.over("s72_basic", AFTER_DRIVE_72, spread_of)
     return Outcome(f"T1 at the end: P {vals[0]:.4g}, B {vals[1]:.4g}, Q {vals[2]:.4g} K/m "
-                   f"(spread {rel} of the mean; error: the half-step run and the IEEE-order twin)",
+                   f"(spread {rel} of the mean; {AFTER_DRIVE_ERROR})",
                    verdict(rel.value + rel.error < 0.05))
 
 
@@ -919,8 +921,8 @@ def _expansion(h: "Histories") -> Outcome:
     u0, v0 = tail_mean("s72_no_thermal", "P.u").value, tail_mean("s72_no_thermal", "P.v").value
     ok = (u.value - u.error > 0 and v.value - v.error > 0 and abs(u0) < 0.1 * abs(u.value)
           and abs(v0) < 0.1 * abs(v.value))
-    return Outcome(f"mean over the last 50 s, thermal: u {u} m, v {v} m (error: the half-step run "
-                   f"and the IEEE-order twin); no thermal: u {u0:.3g} m, v {v0:.3g} m", verdict(ok))
+    return Outcome(f"mean over the last 50 s, thermal: u {u} m, v {v} m ({AFTER_DRIVE_ERROR}); "
+                   f"no thermal: u {u0:.3g} m, v {v0:.3g} m", verdict(ok))
 
 
 CLAIMS.append(Claim(
@@ -939,7 +941,7 @@ def _after_deployment_amplitude(h: "Histories") -> Outcome:
     t3 = 120.0 if t_end > 120.0 else 0.5 * t_end      # the drive's end (quick runs: half)
     a = h.over("s72_basic", AFTER_DRIVE_72, lambda r: peak(*window(*h.xy(r, "P.w"), t3, None)))
     b = peak(*window(*h.xy("s72_no_thermal", "P.w"), t3, None))
-    return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m (error: the half-step run and the IEEE-order twin), "
+    return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m ({AFTER_DRIVE_ERROR}), "
                    f"no thermal {b} m", verdict(a.value - a.error > b.value))
 
 
@@ -984,9 +986,11 @@ def code_key(run: Run, quick: bool) -> str:
     h = hashlib.sha256()
     parts = [run.script, run.args, run.quick if quick else None, quick, dolfinx.__version__,
              sys.version_info[:2]]
-    flags = dict(run.env).get("RFTC_JIT_CFLAGS", os.environ.get("RFTC_JIT_CFLAGS"))
-    if flags is not None:   # kernels built with other C flags
-        parts.append(flags)
+    # the run's environment over the kernels' C flags this process passes on
+    env = {k: v for k, v in (("RFTC_JIT_CFLAGS", os.environ.get("RFTC_JIT_CFLAGS")),)
+           if v is not None} | dict(run.env)
+    if env:
+        parts.append(sorted(env.items()))
     h.update(json.dumps(parts).encode())
     files = [ROOT / "scripts" / f"{run.script}.py", ROOT / "pyproject.toml"]
     for pkg in ("rftc_fem", "forms", "meshes"):
@@ -1223,7 +1227,8 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
               "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in sorted(records, key=lambda r: r["name"]):
         run = RUNS[r["name"]]
-        cmd = " ".join([*(f"{k}='{v}'" for k, v in run.env), f"scripts/{run.script}.py", *run.args, *(("--quick", *run.quick) if quick else ())])
+        cmd = " ".join([*(f"{k}='{v}'" for k, v in run.env), f"scripts/{run.script}.py",
+                        *run.args, *(("--quick", *run.quick) if quick else ())])
         wt = r.get("wall_time_s")
         path = base / "runs" / r["name"] / "summary.json"
         s = json.loads(path.read_text()) if path.is_file() else {}
