@@ -57,10 +57,15 @@ _HERMITE = np.array([
 
 def _hermite(t):
     """Cubic Hermite functions on [0, 1] with derivatives 0..2: arrays (3, 4, ...) for
-    [value at 0, slope at 0, value at 1, slope at 1]."""
-    t = np.asarray(t)
-    t2 = t * t
-    return np.tensordot(_HERMITE, np.stack([np.ones_like(t), t, t2, t2 * t]), axes=(2, 0))
+    [value at 0, slope at 0, value at 1, slope at 1]. Horner's rule on a contiguous t:
+    neither a BLAS call nor a strided complex product, whose rounding depends on where the
+    arrays sit in memory, so the same t gives the same bits in every process."""
+    t = np.ascontiguousarray(t)
+    c = _HERMITE.reshape((3, 4) + (1,) * t.ndim + (4,))
+    out = c[..., 3] * t + c[..., 2]
+    for j in (1, 0):
+        out = out * t + c[..., j]
+    return out
 
 
 # per basis function 4 v + k (vertex v at (a, b), DOF k: value, d/dxi, d/deta, d2/dxi deta):

@@ -628,12 +628,12 @@ class _PairBase:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of (n, 3) rows (np.cross's arithmetic, without its per-call overhead)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+    """a x b over the last axis, from contiguous copies of the components: numpy multiplies
+    complex strided views with a rounding that depends on where the arrays sit in memory
+    (np.cross does), which would make the complex-step Jacobian differ between processes."""
+    a0, a1, a2 = (np.ascontiguousarray(a[..., k]) for k in range(3))
+    b0, b1, b2 = (np.ascontiguousarray(b[..., k]) for k in range(3))
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 class _STSPair(_PairBase):
@@ -831,7 +831,7 @@ class _STSPair(_PairBase):
         r_s = law_forms.surface(pts.NS[None], qs)[0]
         B = law_forms.bfs_basis(xi[..., 0], xi[..., 1])
         r_p, rx, ry = law_forms.surface(B[:3], qm)
-        nb = np.cross(rx, ry) * self.nsign
+        nb = _cross(rx, ry) * self.nsign
         n = nb / law_forms.norm(nb)[..., None]
         r_pa = law_forms.surface(law_forms.bfs_basis(xi_a[:, 0], xi_a[:, 1])[:1], qm)[0]
         r_pa = np.where(pts.has_a[:, None], r_pa, r_p)

@@ -640,6 +640,8 @@ REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 
 RUNS["s72_basic_ieee"] = Run("deploy_array", (), ("--pictures", "1"), cost=40,
                              env=(("RFTC_JIT_CFLAGS", "-O3 -g0"),))
 AFTER_DRIVE_72 = ("s72_basic_dt", "s72_basic_ieee")  # ... of those after the drive's end
+RUNS["s72_no_thermal_ieee"] = Run("deploy_array", ("--thermal", "off"), cost=40,
+                                  env=(("RFTC_JIT_CFLAGS", "-O3 -g0"),))
 AFTER_DRIVE_ERROR = "error: the half-step run and the IEEE-order twin"
 FIGURES.append(Figure("fig21_deployment", "Fig. 21: configurations and von Mises stress",
                       pictures=tuple(("s72_basic", t) for t in (30.0, 60.0, 90.0, 120.0, 200.0))))
@@ -940,9 +942,11 @@ def _after_deployment_amplitude(h: "Histories") -> Outcome:
     t_end = float(h["s72_basic"]["t"][-1])
     t3 = 120.0 if t_end > 120.0 else 0.5 * t_end      # the drive's end (quick runs: half)
     a = h.over("s72_basic", AFTER_DRIVE_72, lambda r: peak(*window(*h.xy(r, "P.w"), t3, None)))
-    b = peak(*window(*h.xy("s72_no_thermal", "P.w"), t3, None))
+    b = h.over("s72_no_thermal", ("s72_no_thermal_ieee",),
+               lambda r: peak(*window(*h.xy(r, "P.w"), t3, None)))
     return Outcome(f"max|w_P| after t = {t3:g} s: thermal {a} m ({AFTER_DRIVE_ERROR}), "
-                   f"no thermal {b} m", verdict(a.value - a.error > b.value))
+                   f"no thermal {b} m (error: its IEEE-order twin)",
+                   verdict(a.value - a.error > b.value + b.error))
 
 
 CLAIMS.append(Claim(

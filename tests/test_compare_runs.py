@@ -39,3 +39,14 @@ def test_equal_then_perturbed(tmp_path, capsys):
     write(tmp_path / "a", "run3", t, w)
     assert compare_runs.main([str(tmp_path / "a"), str(tmp_path / "b"), "--tol", "1"]) == 1
     assert "only in" in capsys.readouterr().out
+
+
+def test_two_single_runs_are_compared_with_each_other(tmp_path):
+    """Two run directories of any names (e.g. the same command run twice, --out A and B)."""
+    t = np.linspace(0.0, 1.0, 11)
+    write(tmp_path, "A", t, np.sin(t))
+    write(tmp_path, "B", t, np.sin(t))
+    a, b = tmp_path / "runs" / "A", tmp_path / "runs" / "B"
+    assert compare_runs.main([str(a), str(b), "--tol", "0"]) == 0
+    write(tmp_path, "C", t, np.sin(t) + 1e-12)
+    assert compare_runs.main([str(a), str(tmp_path / "runs" / "C"), "--tol", "0"]) == 1

@@ -179,6 +179,47 @@ def test_contact_jacobian_matches_finite_differences_of_contact_residual():
     assert np.abs(J[:, cols] - Jfd[:, cols]).max() < 1e-6 * np.abs(J).max()
 
 
+def _placed(a: np.ndarray, offset: int) -> np.ndarray:
+    """A copy of a in a buffer that starts ``offset`` bytes past a 64-byte boundary."""
+    buf = np.empty(a.nbytes + 128, dtype=np.uint8)
+    out = np.ndarray(a.shape, a.dtype, buffer=buf, offset=(-buf.ctypes.data) % 64 + offset)
+    out[...] = a
+    return out
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="one rank's points")
+def test_contact_bits_do_not_depend_on_where_the_arrays_sit_in_memory():
+    """The curved, sliding STS pair: its points' residual and complex-step Jacobian are the
+    same to the last bit with the points' arrays at every 8-byte offset from a 64-byte
+    boundary, between other allocations. numpy rounds strided complex products (np.cross)
+    and BLAS products (np.tensordot) by a path chosen from the addresses; this made two
+    processes of the same deployment differ from the first contact on (1e-18 m, growing)."""
+    h = MAT.thickness
+    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="lower",
+                  initial=lambda X: ufl.as_vector([X[0], X[1], 0.05 * X[0] * X[1]]))
+    upper = Plate(rectangle(MPI.COMM_WORLD, 0.4, 0.4, 2, 2, origin=(0.05, 0.05)), MAT,
+                  name="upper", initial=lambda X: ufl.as_vector(
+                      [X[0] + 0.01 * X[1], X[1], 0.5 * h + 0.04 * X[0] * X[1] + 0.02 * X[0]**2]))
+    contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(1e7, 1e7, 0.3))])
+    MonolithicSystem([lower.r, upper.r], [lower.elastic_residual(), upper.elastic_residual()],
+                     [], global_terms=[contact])
+    p = contact._pairs[0]
+    p.committed.f_t[:] = np.linspace(0.0, 4e4, p.n_points)[:, None] * [1.0, 0.5, 0.0]
+    p.committed.loc[:] -= 2e-3
+    pts = p._locate(p.configuration(), p._empty_state())
+    assert pts is not None and len(pts.index) > 8
+    results = set()
+    for k, offset in enumerate(8 * np.tile(np.arange(8), 4)):
+        held = [np.empty(37 * k + 501 * j + 1) for j in range(k)]   # shifts the next ones
+        moved = type(pts)(*(_placed(np.asarray(getattr(pts, f)), int(offset))
+                            for f in pts.__dataclass_fields__))
+        res = p._residual(moved, moved.q)[0]
+        jac = np.array([b[2] for b in p._jacobian_blocks(moved)])
+        results.add((res.tobytes(), jac.tobytes()))
+        held.clear()
+    assert len(results) == 1
+
+
 def _csr(A):
     """(set of stored (row, col), dense values) of a serial PETSc matrix."""
     ai, aj, av = A.getValuesCSR()

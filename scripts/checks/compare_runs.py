@@ -62,6 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     if rest:
         p.error(f"unrecognized argument {rest[0]!r}")
     ra, rb = runs(args.a), runs(args.b)
+    if len(ra) == len(rb) == 1 and (args.a / "probes.csv").is_file() \
+            and (args.b / "probes.csv").is_file():      # two single runs: each other
+        name = args.a.name if args.a.name == args.b.name else f"{args.a.name} vs {args.b.name}"
+        ra, rb = {name: ra[args.a.name]}, {name: rb[args.b.name]}
     if not ra or not rb:
         print(f"no probes.csv under {args.a if not ra else args.b}", file=sys.stderr)
         return 2
