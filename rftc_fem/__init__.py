@@ -13,7 +13,7 @@ from .probes import PlateProbes
 from .shadow import ShadowCaster
 from .simulation import Simulation, solve_static
 from .thermal import Sun, ThermalPlate, temperature_space
-from .thermal_scene import staggered_simulation, thermal_simulation
+from .thermal_scene import thermal_simulation
 
 __all__ = ["AlphaParameters", "ArrayGeometry", "BodyDynamics", "Model", "PlateDynamics", "Contact", "ContactPair", "EdgeMoment",
            "FixedPoint", "GeneralizedAlpha", "GuideWire", "Hinge", "PrescribedDisplacement", "ShadowCaster",
@@ -21,4 +21,4 @@ __all__ = ["AlphaParameters", "ArrayGeometry", "BodyDynamics", "Model", "PlateDy
            "MeshNotSupportedError", "MonolithicSystem", "NewtonSolver", "Plate", "PlateProbes",
            "RigidSurface", "Simulation", "ThetaMethod", "cell_frame",
            "hermite_interpolate", "position_space", "rectangle", "solve_static",
-           "staggered_simulation", "Sun", "ThermalPlate", "temperature_space", "thermal_simulation"]
+           "Sun", "ThermalPlate", "temperature_space", "thermal_simulation"]

@@ -228,7 +228,8 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
     # shadow change between steps); the mechanics alone full Newton, since in the last phase
     # (the straight array held at its length) a kept Jacobian costs more iterations than it saves
     reuse = "no" if contact_term is None and model == "rfc" else "step"
-    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse})
+    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse},
+                         coupling=heat.coupling)
     names, sample = _probes(geo, panels, alphas, thermals if thermal_on else [], hinges,
                             wires, drv, contact_term)
     switches = {"model": model, "contact": "on" if contact is not None else "off",
@@ -237,6 +238,7 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
                 "theta0_deg": np.rad2deg(geo.theta0), "panels": geo.n_panels,
                 "panel_length": geo.panel_length, "width": geo.width,
                 "nx": nx, "ny": ny, "rho_inf": rho_inf, "shadowing": shadow is not None,
+                "coupling": heat.coupling,
                 "sun_direction": None if heat.sun is None else heat.sun.direction,
                 "heat_variant": heat.variant, "theta": heat.theta,
                 "sun_rise_s": heat.sun_rise}

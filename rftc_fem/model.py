@@ -20,6 +20,8 @@ role (protocol)           what the model does with it
                           a rising sun)
 :class:`AfterStep`        ``after_step(t)`` after each accepted step (the shadow, Eq. 36)
 :class:`StepLimiter`      ``max_step()``: the largest step the trial state admits (contact)
+:class:`Lagged`           ``lagged_fields()``: the fields a staggered step solves first, with
+                          the others of the last step (``finalize(coupling="staggered")``)
 ``checkpoint.Stateful``   a state holder checkpointed with the run (when the part is neither
                           a term nor an integrator, which are checkpointed as such)
 ========================  ==================================================================
@@ -43,6 +45,7 @@ from .assembly import GlobalTerm, MonolithicSystem
 from .checkpoint import Stateful
 from .integrators import AlphaParameters, GeneralizedAlpha
 from .joints import RigidBodyTerm
+from .newton import NewtonSolver
 from .plate import Plate
 from .simulation import Hook, Simulation
 
@@ -52,6 +55,14 @@ class Fields(Protocol):
     """Contributes unknown fields, each with its residual form (Eq. 69)."""
 
     def residual_fields(self) -> Sequence[tuple[fem.Function, ufl.Form]]: ...
+
+
+@runtime_checkable
+class Lagged(Protocol):
+    """Contributes fields that a staggered step solves first, with the other fields at
+    their state of the last step (Sec. 5's 'traditional uncoupled method')."""
+
+    def lagged_fields(self) -> Sequence[tuple[fem.Function, ufl.Form]]: ...
 
 
 @runtime_checkable
@@ -215,19 +226,32 @@ class Model:
                 and not isinstance(p, (Term, Integrator))]
 
     def finalize(self, t0: float = 0.0, prefix: str = "rftc_",
-                 newton_options: dict | None = None) -> Simulation:
-        """Build the monolithic system and its Simulation; bring the time-dependent parts
-        to t0 and do the after-step work once for the initial state (e.g. c_s of the
-        initial configuration)."""
+                 newton_options: dict | None = None,
+                 coupling: str = "monolithic") -> Simulation:
+        """Build the system and its Simulation; bring the time-dependent parts to t0 and do
+        the after-step work once for the initial state (e.g. c_s of the initial
+        configuration). ``coupling="monolithic"``: one Newton solve of every unknown per
+        step (Eq. 69); ``"staggered"``: the :class:`Lagged` parts' fields first (Newton
+        prefix ``<prefix>heat_``), then the rest with them fixed."""
         if self.simulation is not None:
             raise RuntimeError("Model.finalize called twice")
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
         fields = self.fields()
-        system = MonolithicSystem([u for u, _ in fields], [F for _, F in fields], self.bcs,
+        first = [] if coupling == "monolithic" else [
+            f for p in self.parts if isinstance(p, Lagged) for f in p.lagged_fields()]
+        rest = [f for f in fields if not any(f[0] is g[0] for g in first)]
+        system = MonolithicSystem([u for u, _ in rest], [F for _, F in rest], self.bcs,
                                   global_terms=self.terms())
+        stages = None
+        if first:
+            lagged = MonolithicSystem([u for u, _ in first], [F for _, F in first])
+            stages = [NewtonSolver(lagged, prefix=prefix + "heat_"),
+                      NewtonSolver(system, prefix=prefix, options=newton_options)]
         sim = Simulation(system, self.integrators(), before_step=self.before_step_hooks(),
                          after_step=self.after_step_hooks(), prefix=prefix,
-                         newton_options=newton_options, limiters=self.limiters(),
-                         state_holders=self.state_holders())
+                         newton_options=newton_options, stages=stages,
+                         limiters=self.limiters(), state_holders=self.state_holders())
         for hook in sim.before_step:
             hook(t0)
         for hook in sim.after_step:
@@ -237,7 +261,8 @@ class Model:
 
 
 _ROLES = (Fields, Term, Terms, Integrator, Integrated, TimeDependent, AfterStep, StepLimiter,
-          Stateful)
+          Lagged, Stateful)
+COUPLINGS = ("monolithic", "staggered")
 
 
 def _label(part) -> str:

@@ -24,10 +24,10 @@ from forms.heat import VARIANTS, ThermalMaterial
 from forms.plate import PlateMaterial
 
 from . import cli
+from .model import COUPLINGS
 from .plate import Plate, rectangle
 from .tables import SEC6_PLATE, SEC62_FLUX, TABLE1
 from .thermal import DEFAULT_SPACE, SPACES
-from .thermal_scene import COUPLINGS
 
 FACES = ("each", "both")
 
@@ -84,7 +84,6 @@ def add_plate_arguments(p: argparse.ArgumentParser, nx: int, ny: int) -> None:
     g.add_argument("--model", choices=("linear", "nonlinear"), default="nonlinear",
                    help="plate model (small-deformation or ANCF Kirchhoff)")
     add_integration_arguments(g)
-    g.add_argument("--coupling", choices=COUPLINGS, default="monolithic")
 
 
 def add_integration_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
@@ -98,6 +97,10 @@ def add_integration_arguments(p: argparse.ArgumentParser | argparse._ArgumentGro
                    help="T1 equation: galerkin (z-weighted) or literal (Eq. 47, b1 = 0)")
     p.add_argument("--temperature-space", choices=SPACES, default=DEFAULT_SPACE,
                    help="space of [T0, T1]")
+    p.add_argument("--coupling", choices=COUPLINGS, default="monolithic",
+                   help="monolithic: one Newton solve of every unknown per step (Eq. 69); "
+                        "staggered: the temperatures first with the last step's configuration, "
+                        "then the mechanics")
 
 
 def add_flux_arguments(p: argparse.ArgumentParser) -> None:

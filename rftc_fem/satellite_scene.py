@@ -29,7 +29,8 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
     sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle), np.deg2rad(args.sun_azimuth))
     heat = HeatModel(model=args.model, material=options.thermal_material(args), sun=sun,
                      space=args.temperature_space, variant=args.heat_variant,
-                     theta=args.theta, sun_rise=args.sun_rise)
+                     theta=args.theta, sun_rise=args.sun_rise,
+                     coupling=args.coupling)
     sat = satellite(comm, options.plate_material(args), heat, args.length, args.width,
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
                     hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
@@ -57,7 +58,8 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                   "specific_heat": args.specific_heat, "damping": args.damping,
                   "nx": args.nx, "ny": args.ny, "rho_inf": args.rho_inf,
                   "heat_variant": args.heat_variant, "theta": args.theta,
-                  "shadow": args.shadow, "sun_rise_s": args.sun_rise, "hub_mass": args.hub_mass,
+                  "shadow": args.shadow, "sun_rise_s": args.sun_rise, "coupling": args.coupling,
+                  "hub_mass": args.hub_mass,
                   "hub_inertia": list(args.hub_inertia),
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,
                   "sun_direction": sun.direction})

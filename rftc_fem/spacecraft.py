@@ -147,7 +147,8 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     # the free satellite (with or without the hub's shadow) keeps a Jacobian across steps;
     # the prescribed motion (the maneuver) takes a fresh one at each step
     reuse = "yes" if prescribed_motion is None else "step"
-    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse})
+    sim = scene.finalize(prefix=prefix, newton_options={"jacobian_reuse": reuse},
+                         coupling=heat.coupling)
     names, sample = _satellite_probes(plate, hub, thermal, parts.clamp, length, width)
     return Satellite(parts, thermal, sim, array.alpha, sim.system.size, names, sample, shadow)
 

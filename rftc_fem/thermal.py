@@ -66,7 +66,9 @@ class HeatModel:
     """The heat model of a scene's plates (Sec. 4): ``model`` rftc | rfct | rfc (no
     temperatures), the ``material`` and the ``sun``, the space of [T0, T1], the T1 equation
     (``variant``, Eq. 47), the theta-method's ``theta`` (Eq. 68), the ambient temperature
-    T_a of the emission and the ``sun_rise`` time (s; 0: the sun switched on at t = 0)."""
+    T_a of the emission, the ``sun_rise`` time (s; 0: the sun switched on at t = 0) and the
+    ``coupling`` of the temperatures with the mechanics: monolithic (one Newton solve, Eq.
+    69) or staggered (the temperatures first, with the last step's configuration)."""
 
     model: str = "rftc"
     material: ThermalMaterial | None = None
@@ -76,6 +78,7 @@ class HeatModel:
     theta: float = 0.5
     ambient_temperature: float = 0.0
     sun_rise: float = 0.0
+    coupling: str = "monolithic"
 
     def on(self, plate: Plate, **loads) -> ThermalPlate:
         """The ThermalPlate of ``plate`` (``loads``: ThermalPlate's prescribed fluxes and
@@ -295,6 +298,11 @@ class ThermalPlate:
     def residual_fields(self) -> list[tuple[fem.Function, ufl.Form]]:
         """(T, heat residual) for the monolithic system (Model role); none for RFC."""
         return [(self.T, self.residual())] if self.enabled else []
+
+    def lagged_fields(self) -> list[tuple[fem.Function, ufl.Form]]:
+        """(T, heat residual with the configuration of the last step) for a staggered step
+        (Model role); none for RFC."""
+        return [(self.T, self.residual(self.integrator.r_n))] if self.enabled else []
 
     def time_integrators(self) -> list[HeatIntegrator]:
         """The theta-method state of T (Model role); none for RFC."""

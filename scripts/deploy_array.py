@@ -92,7 +92,8 @@ def main(args: argparse.Namespace) -> dict:
                         theta0=np.deg2rad(args.theta0), stowed=args.stowed,
                         hinge_x=1.0 + face_gap)
     heat = HeatModel(model=model, material=heat_mat, sun=sun, space=args.temperature_space,
-                     variant=args.heat_variant, theta=args.theta, sun_rise=args.sun_rise)
+                     variant=args.heat_variant, theta=args.theta, sun_rise=args.sun_rise,
+                     coupling=args.coupling)
     law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
                      mu_d=args.mu_s if args.mu_d is None else args.mu_d)
     contact = ContactSettings(law, points=args.contact_points, hinge_band=args.hinge_band,

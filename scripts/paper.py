@@ -772,13 +772,18 @@ CLAIMS.append(Claim(
 
 
 def _panel_stresses(h: "Histories") -> Outcome:
-    _, node_plate, times, vm = h.fields("s72_basic", "von_mises_top")
+    X, node_plate, times, vm = h.fields("s72_basic", "von_mises_top")
     _, _, _, vb = h.fields("s72_basic", "von_mises_bottom")
     vm = np.maximum(np.nan_to_num(vm), np.nan_to_num(vb))
-    rows, ok = [], True
+    # each panel's nodes off its two hinge lines (the panels' reference x spans one length)
+    ends = [np.isclose(X[:, 0], X[node_plate == p, 0].min()) |
+            np.isclose(X[:, 0], X[node_plate == p, 0].max()) for p in (1, 2, 3, 4)]
+    rows, ok, on_hinge = [], True, 0
     for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
         k = int(np.argmin(np.abs(times - t_paper)))
         per = [float(vm[k, node_plate == p].max()) for p in (1, 2, 3, 4)]
+        off = [float(vm[k, (node_plate == p) & ~e].max()) for p, e in zip((1, 2, 3, 4), ends)]
+        on_hinge += sum(a > b for a, b in zip(per, off))
         inner, outer = max(per[0], per[1]), max(per[2], per[3])
         if t_paper <= 60.0:
             ok &= inner > outer
@@ -786,8 +791,17 @@ def _panel_stresses(h: "Histories") -> Outcome:
             ok &= outer > inner
         else:
             ok &= max(per) / max(min(per), 1e-300) < 1.5
-        rows.append(f"t = {times[k]:.3g} s: " + "/".join(f"{v:.3g}" for v in per))
-    return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows), verdict(ok))
+        rows.append(f"t = {times[k]:.3g} s: " + "/".join(f"{v:.3g}" for v in per)
+                    + " (off the hinge lines " + "/".join(f"{v:.3g}" for v in off) + ")")
+    _, _, tc, cold = h.fields("s72_no_thermal", "von_mises_top")
+    _, _, _, cold_b = h.fields("s72_no_thermal", "von_mises_bottom")
+    cold = np.maximum(np.nan_to_num(cold), np.nan_to_num(cold_b))
+    peak_cold = max(float(cold[int(np.argmin(np.abs(tc - tp)))].max())
+                    for tp in (30.0, 60.0, 90.0, 120.0, 200.0))
+    return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows)
+                   + f"; the panel's maximum lies on a hinge line in {on_hinge} of "
+                   f"{4 * len(rows)} cases; without heat (s72_no_thermal) the largest at these "
+                   f"times is {peak_cold:.3g} Pa", verdict(ok))
 
 
 CLAIMS.append(Claim(
@@ -797,9 +811,13 @@ CLAIMS.append(Claim(
     "panels is relatively balanced", "largest von Mises stress (either face) of each panel "
     "in fields.xdmf at the output time nearest to 30, 60, 90, 120, 200 s: (1, 2) > (3, 4), then "
     "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses,
-    reason="at 30 and 60 s the ranking is not caused by contact here: row 7.2-d-contact "
-           "measures when any contact is active. The later ranking (3-4 above 1-2 at 90 and "
-           "120 s) is not investigated"))
+    reason="the stresses are thermal: without heat the largest stress at these times is "
+           "below every panel's maximum with heat (the measure), so neither the drive nor "
+           "contact sets the ranking; at 30 and 60 s no contact is active (row 7.2-d-contact). Panel 1, hinged "
+           "to the satellite at A, carries the largest thermal stress at every time, with its "
+           "maximum on a hinge line, where the hinges hold the heated plate, and off the hinge "
+           "lines the ranking is the same (the measure). Why panels 3-4 stay below panel 1 at "
+           "90 and 120 s, where the paper has them above, is not settled"))
 
 
 def _contact_window(run: str):

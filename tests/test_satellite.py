@@ -95,3 +95,26 @@ def test_hub_shadow_on_the_array_matches_the_geometry(tmp_path):
     lo, hi = np.maximum(x - 0.5 * dx, 1.0), np.minimum(x + 0.5 * dx, 9.0)
     lit = np.clip(hi - np.maximum(lo, x_s), 0.0, None) / (hi - lo)
     assert np.abs(np.ravel(nodal["c_s"]) - lit).max() < 1e-9
+
+
+# The staggered coupling (--coupling staggered: the temperatures with the last step's
+# configuration, then the mechanics) lags the thermal load by one step: it differs from the
+# monolithic solve by O(h), so halving the step halves the difference (first order; the
+# scheme itself is second order, and that part cancels in the difference at equal h).
+def test_staggered_satellite_approaches_monolithic_at_first_order(tmp_path):
+    diff = {}
+    for dt in ("0.05", "0.025"):
+        runs = {}
+        for coupling in ("monolithic", "staggered"):
+            out = tmp_path / f"{coupling}_{dt}"
+            run_script("satellite_array", "--nx", "8", "--ny", "1", "--t-end", "2", "--dt", dt,
+                       "--coupling", coupling, "--write-every", "1000", "--no-progress",
+                       "--out", str(out))
+            runs[coupling] = np.genfromtxt(out / "probes.csv", delimiter=",", names=True,
+                                           deletechars="")
+            assert json.loads((out / "summary.json").read_text())["coupling"] \
+                == coupling
+        diff[dt] = {k: np.abs(runs["monolithic"][k] - runs["staggered"][k]).max()
+                    for k in ("P.w", "P.T1", "hub.wy")}
+    for k in ("P.w", "P.T1", "hub.wy"):
+        assert diff["0.05"][k] > 0 and 1.6 < diff["0.05"][k] / diff["0.025"][k] < 2.5, k

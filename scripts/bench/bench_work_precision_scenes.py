@@ -7,10 +7,10 @@
 # a reference run on a mesh twice as fine with a step `--ref-factor` times the smallest one.
 # Swept: meshes, fixed steps, rho_inf, and the adaptive step ([55], `--tol`).
 #
-# The staggered scheme and explicit RK4 are compared on the coupled cantilever
-# (scripts/bench/bench_work_precision.py): the hub's and the joints' multipliers make these scenes
-# index-3 DAEs, which an explicit method cannot integrate without a constraint
-# stabilization we do not build, and the staggered variant is implemented for a single plate.
+# Explicit RK4 is compared on the coupled cantilever (scripts/bench/bench_work_precision.py):
+# the hub's and the joints' multipliers make these scenes index-3 DAEs, which an explicit
+# method cannot integrate without a constraint stabilization we do not build. The staggered
+# coupling is compared on these scenes by scripts/bench/bench_coupling.py.
 #
 # ```
 # python scripts/bench/bench_work_precision_scenes.py               # both scenes, CSV + plots
