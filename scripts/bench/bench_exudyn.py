@@ -71,7 +71,8 @@ from forms.plate import PlateMaterial  # noqa: E402
 from rftc_fem import cli  # noqa: E402
 from rftc_fem.analysis import BETA_L, crossing_frequency  # noqa: E402
 from rftc_fem.assembly import MonolithicSystem  # noqa: E402
-from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha  # noqa: E402
+from rftc_fem.integrators import PREDICTORS, AlphaParameters, GeneralizedAlpha, \
+    check_predictor  # noqa: E402
 from rftc_fem.newton import NewtonSolver  # noqa: E402
 from rftc_fem.plate import Plate, rectangle  # noqa: E402
 from rftc_fem.probes import PlateProbes  # noqa: E402
@@ -225,8 +226,9 @@ def ours_static(nx: int, ny: int, alpha: float, steps: int) -> dict:
 
 @without_jit
 def ours_dynamic(nx: int, ny: int, alpha: float, spp: int, periods: float, rho_inf: float,
-                 steps: int) -> dict:
-    """Tip history after release from the static deflection under alpha (our plate)."""
+                 steps: int, predictor: str = "velocity") -> dict:
+    """Tip history after release from the static deflection under alpha (our plate);
+    ``predictor``: Newton's start in each step (rftc_fem/integrators.py)."""
     T1 = 1.0 / f1_euler_bernoulli()
     t0 = time.perf_counter()
     c = OurCantilever(nx, ny)
@@ -241,6 +243,7 @@ def ours_dynamic(nx: int, ny: int, alpha: float, spp: int, periods: float, rho_i
 
     t0 = time.perf_counter()
     c.alpha.set_initial(acceleration=c.plate.initial_acceleration(c.bcs))
+    c.alpha.predictor = check_predictor(predictor)    # -rftc_predictor still wins
     sim = Simulation(c.dynamic, [c.alpha], after_step=record)
     st = sim.run(0.0, periods * T1, T1 / spp)
     solve = time.perf_counter() - t0
@@ -401,15 +404,16 @@ def case_linear(grid, periods: float, rho_inf: float, steps: int) -> list[dict]:
     return rows
 
 
-def case_nonlinear(grid, reference_run, rho_inf: float, steps: int) -> list[dict]:
+def case_nonlinear(grid, reference_run, rho_inf: float, steps: int,
+                   predictor: str) -> list[dict]:
     (nx_ref, ny_ref), spp_ref = reference_run
-    ref = ours_dynamic(nx_ref, ny_ref, ALPHA_STATIC, spp_ref, 1.0, rho_inf, steps)
+    ref = ours_dynamic(nx_ref, ny_ref, ALPHA_STATIC, spp_ref, 1.0, rho_inf, steps, predictor)
     scale = np.abs(ref["w"]).max()
     print(f"(b2) reference: ours {nx_ref} x {ny_ref}, {spp_ref} steps per period, "
           f"{ref['solve_s']:.1f} s, max |w| = {scale:.6f} m", flush=True)
     rows = []
     for (nx, ny), spp in grid:
-        for r in (ours_dynamic(nx, ny, ALPHA_STATIC, spp, 1.0, rho_inf, steps),
+        for r in (ours_dynamic(nx, ny, ALPHA_STATIC, spp, 1.0, rho_inf, steps, predictor),
                   exudyn_dynamic(nx, ny, ALPHA_STATIC, spp, 1.0, rho_inf, steps, False)):
             t, w = r.pop("t"), r.pop("w")
             err = np.abs(w - np.interp(t, ref["t"], ref["w"])).max() / scale
@@ -497,7 +501,8 @@ def machine() -> str:
 
 
 def main(static_meshes, linear_grid, nonlinear_grid, reference_run, periods_linear: float,
-         rho_inf: float, steps: int, out: Path, jit: bool = True) -> list[dict]:
+         rho_inf: float, steps: int, out: Path, jit: bool = True,
+         predictor_nonlinear: str = "state") -> list[dict]:
     """Run the three cases for both codes; write the CSV and the PNG; return the rows."""
     exu = _exudyn()
     print(f"machine: {machine()}; exudyn {exu.__version__}", flush=True)
@@ -508,7 +513,7 @@ def main(static_meshes, linear_grid, nonlinear_grid, reference_run, periods_line
     _print_row({}, header=True)
     rows = case_static(static_meshes, steps)
     rows += case_linear(linear_grid, periods_linear, rho_inf, steps)
-    rows += case_nonlinear(nonlinear_grid, reference_run, rho_inf, steps)
+    rows += case_nonlinear(nonlinear_grid, reference_run, rho_inf, steps, predictor_nonlinear)
     for r in rows:
         if r["code"] == "ours":
             r["jit_cold_s"] = jit_s
@@ -530,9 +535,12 @@ def from_command_line() -> None:
                    "against wall time (issue 6)", "bench_exudyn", run_directory=False)
     p.add_argument("--static-nx", type=int, nargs="+", default=[4, 8, 16, 32],
                    help="nx of the static meshes (ny = nx/4); --quick: 4 8")
-    p.add_argument("--dynamic-nx", type=int, nargs="+", default=[4, 8],
-                   help="nx of the dynamic meshes (ours did not finish (b2) on 16 x 4 at "
-                        "T1/50 within 6 min: docs/benchmarks.md)")
+    p.add_argument("--dynamic-nx", type=int, nargs="+", default=[4, 8, 16],
+                   help="nx of the dynamic meshes (ny = nx/4)")
+    p.add_argument("--predictor-nonlinear", choices=PREDICTORS, default="state",
+                   help="our Newton start in (b2): q_n (state) or q_n + h qd_n (velocity), "
+                        "which on 16 x 4 strains the stiff membrane and needs bisection "
+                        "(docs/benchmarks.md)")
     p.add_argument("--spp", type=int, nargs="+", default=[25, 50],
                    help="time steps per period T1 in (b1) (from T1/100 on, Exudyn's Newton "
                         "needs ~100 iterations a step at this amplitude)")
@@ -549,7 +557,7 @@ def from_command_line() -> None:
         ours_dynamic(2, 1, ALPHA_LINEAR, 4, 0.5, args.rho_inf, 1)
         print(time.perf_counter() - start)
         sys.exit(0)
-    cli.apply_quick(p, args, static_nx=[4, 8], spp_nonlinear=[50, 100],
+    cli.apply_quick(p, args, static_nx=[4, 8], dynamic_nx=[4, 8], spp_nonlinear=[50, 100],
                     periods_linear=2.0)
     if MPI.COMM_WORLD.size > 1:
         sys.exit("bench_exudyn.py compares serial runs: start it without mpirun")
@@ -557,7 +565,7 @@ def from_command_line() -> None:
     reference = ((2 * max(args.dynamic_nx), 1), 4 * max(args.spp_nonlinear))
     main(_meshes(args.static_nx), [(m, s) for m in meshes for s in args.spp],
          [(m, s) for m in meshes for s in args.spp_nonlinear], reference, args.periods_linear,
-         args.rho_inf, args.load_steps, args.out, not args.no_jit)
+         args.rho_inf, args.load_steps, args.out, not args.no_jit, args.predictor_nonlinear)
 
 
 if __name__ == "__main__":
