@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -698,9 +699,10 @@ CLAIMS.append(Claim(
     _shadow_exit("s72_basic", REFINED_72),
     reason="the time P is first lit depends on the mesh: the measure lists the default "
            "4 x 2 cells per panel, the half step and 8 x 2 cells, and the last differs by "
-           "more than the tolerance. A finer mesh (16 x 4 per panel) is needed to decide; not "
-           "run (16 x 4 has 4 times the cells of 8 x 2, whose 120 s already take longer than "
-           "the default's 200 s: see the runs table). The "
+           "more than the tolerance. A run on 16 x 4 cells per panel to 120 s (docs/"
+           "deployment.md, 'The mesh and the deployment's claims'; 28 min, outside make paper) "
+           "agrees with 8 x 2 within 5 %, not with the default: the default mesh lights P too "
+           "early, and on the finer meshes P is lit only after the paper's 50 s + 20 %. The "
            "paper's s0 read literally lights P within seconds (row 7.2-a-s0)"))
 CLAIMS.append(Claim(
     "7.2-a-s0", "Sec. 7.2, Fig. 22, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
@@ -860,8 +862,11 @@ CLAIMS.append(Claim(
     reason="it depends on the mesh (the measure gives each run's peak forces). On the "
            "default 4 x 2 cells per panel nothing approaches the satellite: panels 1-2 fold "
            "down into the triangle A-P-B at once, STS keeps it from inverting, and a run "
-           "without STRS is unchanged (row 7.2.1-c-sts); on 8 x 2 cells STRS engages. A finer "
-           "mesh is needed to decide; row 7.2.1-c-s0 gives the paper's s0 read literally"))
+           "without STRS is unchanged (row 7.2.1-c-sts); on 8 x 2 cells STRS engages, and on "
+           "16 x 4 (docs/deployment.md, 'The mesh and the deployment's claims') it engages with "
+           "a larger force: on the finer meshes both elements act, as the paper says, and the "
+           "default mesh is too coarse for this claim. Row 7.2.1-c-s0 gives the paper's s0 "
+           "read literally"))
 
 
 def _strs_needed(both: str, sts_only: str):
@@ -1216,7 +1221,11 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
                   f"{sum(r['reused'] for r in records)} reused).")
     else:
         stale = sum(not r["current"] for r in records)
-        timing = (f"Report redrawn from the runs already there (`--report-only`): "
+        last = base / "paper.md"        # the last full pipeline's time, kept over a redraw
+        kept = re.search(r"Wall time of the whole pipeline: [^)]*\)\.",
+                         last.read_text() if last.is_file() else "")
+        timing = (f"{kept.group(0)} " if kept else "") + (
+                  f"Report redrawn from the runs already there (`--report-only`): "
                   f"{len(records) - stale} of {len(records)} runs were made by the code here, "
                   f"{stale} by other code. The runs' own wall times add up to "
                   f"{sum(run_walls):.0f} s (longest {max(run_walls, default=0.0):.0f} s).")
