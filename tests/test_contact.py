@@ -103,13 +103,14 @@ def test_jacobian_matches_finite_differences_strs_moving_body():
     assert err < 1e-6
 
 
-@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="dense comparison in serial")
-def test_jacobian_matches_finite_differences_sts():
-    """A curved slave plate pressed into a curved master: master-slave coupling blocks."""
+def _curved_sliding_pair(cells: int):
+    """A curved slave plate (cells x cells) pressed into a curved master, with a history
+    (tangential tractions growing over the points, last contact points 2 mm away) under
+    which points stick and slip: (contact, system, the STS pair)."""
     h = MAT.thickness
-    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 1, 1), MAT, name="lower",
+    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, cells, cells), MAT, name="lower",
                   initial=lambda X: ufl.as_vector([X[0], X[1], 0.05 * X[0] * X[1]]))
-    upper = Plate(rectangle(MPI.COMM_WORLD, 0.4, 0.4, 1, 1, origin=(0.05, 0.05)), MAT,
+    upper = Plate(rectangle(MPI.COMM_WORLD, 0.4, 0.4, cells, cells, origin=(0.05, 0.05)), MAT,
                   name="upper", initial=lambda X: ufl.as_vector(
                       [X[0] + 0.01 * X[1], X[1], 0.5 * h + 0.04 * X[0] * X[1] + 0.02 * X[0]**2]))
     contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(1e7, 1e7, 0.3))])
@@ -117,8 +118,15 @@ def test_jacobian_matches_finite_differences_sts():
                                                    upper.elastic_residual()], [],
                               global_terms=[contact])
     p = contact._pairs[0]
-    p.committed.f_t[:] = np.linspace(0.0, 4e4, 9)[:, None] * [1.0, 0.5, 0.0]
+    p.committed.f_t[:] = np.linspace(0.0, 4e4, p.n_points)[:, None] * [1.0, 0.5, 0.0]
     p.committed.loc[:] -= 2e-3
+    return contact, system, p
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="dense comparison in serial")
+def test_jacobian_matches_finite_differences_sts():
+    """A curved slave plate pressed into a curved master: master-slave coupling blocks."""
+    contact, system, p = _curved_sliding_pair(1)
     s = p.evaluate()[0]
     assert s.active.sum() > 0 and s.slipping.sum() > 0
     assert _fd_check(system) < 1e-6
@@ -142,19 +150,7 @@ def test_contact_jacobian_matches_finite_differences_of_contact_residual():
     residual rows (curved, sliding STS pair over 2x2 master cells; 60 coupled columns); the
     Jacobian reuses the residual's evaluation at the same state, a new state is evaluated
     anew."""
-    h = MAT.thickness
-    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="lower",
-                  initial=lambda X: ufl.as_vector([X[0], X[1], 0.05 * X[0] * X[1]]))
-    upper = Plate(rectangle(MPI.COMM_WORLD, 0.4, 0.4, 2, 2, origin=(0.05, 0.05)), MAT,
-                  name="upper", initial=lambda X: ufl.as_vector(
-                      [X[0] + 0.01 * X[1], X[1], 0.5 * h + 0.04 * X[0] * X[1] + 0.02 * X[0]**2]))
-    contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(1e7, 1e7, 0.3))])
-    system = MonolithicSystem([lower.r, upper.r], [lower.elastic_residual(),
-                                                   upper.elastic_residual()], [],
-                              global_terms=[contact])
-    p = contact._pairs[0]
-    p.committed.f_t[:] = np.linspace(0.0, 4e4, p.n_points)[:, None] * [1.0, 0.5, 0.0]
-    p.committed.loc[:] -= 2e-3
+    contact, system, p = _curved_sliding_pair(2)
     x = system.x.duplicate()
     system.gather(x)
     x0 = x.getArray().copy()
@@ -194,18 +190,7 @@ def test_contact_bits_do_not_depend_on_where_the_arrays_sit_in_memory():
     boundary, between other allocations. numpy rounds strided complex products (np.cross)
     and BLAS products (np.tensordot) by a path chosen from the addresses; this made two
     processes of the same deployment differ from the first contact on (1e-18 m, growing)."""
-    h = MAT.thickness
-    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="lower",
-                  initial=lambda X: ufl.as_vector([X[0], X[1], 0.05 * X[0] * X[1]]))
-    upper = Plate(rectangle(MPI.COMM_WORLD, 0.4, 0.4, 2, 2, origin=(0.05, 0.05)), MAT,
-                  name="upper", initial=lambda X: ufl.as_vector(
-                      [X[0] + 0.01 * X[1], X[1], 0.5 * h + 0.04 * X[0] * X[1] + 0.02 * X[0]**2]))
-    contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(1e7, 1e7, 0.3))])
-    MonolithicSystem([lower.r, upper.r], [lower.elastic_residual(), upper.elastic_residual()],
-                     [], global_terms=[contact])
-    p = contact._pairs[0]
-    p.committed.f_t[:] = np.linspace(0.0, 4e4, p.n_points)[:, None] * [1.0, 0.5, 0.0]
-    p.committed.loc[:] -= 2e-3
+    contact, _, p = _curved_sliding_pair(2)
     pts = p._locate(p.configuration(), p._empty_state())
     assert pts is not None and len(pts.index) > 8
     results = set()
