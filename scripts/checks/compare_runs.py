@@ -25,10 +25,11 @@ from rftc_fem import cli  # noqa: E402
 from rftc_fem.io import read_probes  # noqa: E402
 
 
-def runs(base: Path) -> dict[str, Path]:
-    """{run name: its probes.csv} of a paper output directory or of one run directory."""
+def runs(base: Path, name: str | None = None) -> dict[str, Path]:
+    """{run name: its probes.csv} of a paper output directory or of one run directory
+    (named ``name``, default its directory's)."""
     if (base / "probes.csv").is_file():
-        return {base.name: base / "probes.csv"}
+        return {name or base.name: base / "probes.csv"}
     return {p.parent.name: p for p in sorted((base / "runs").glob("*/probes.csv"))}
 
 
@@ -61,11 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     args, rest = p.parse_known_args(argv)
     if rest:
         p.error(f"unrecognized argument {rest[0]!r}")
-    ra, rb = runs(args.a), runs(args.b)
-    if len(ra) == len(rb) == 1 and (args.a / "probes.csv").is_file() \
-            and (args.b / "probes.csv").is_file():      # two single runs: each other
-        name = args.a.name if args.a.name == args.b.name else f"{args.a.name} vs {args.b.name}"
-        ra, rb = {name: ra[args.a.name]}, {name: rb[args.b.name]}
+    # two single run directories are compared with each other, whatever their names
+    pair = args.a.name if args.a.name == args.b.name else f"{args.a.name} vs {args.b.name}"
+    single = all((d / "probes.csv").is_file() for d in (args.a, args.b))
+    ra, rb = runs(args.a, pair if single else None), runs(args.b, pair if single else None)
     if not ra or not rb:
         print(f"no probes.csv under {args.a if not ra else args.b}", file=sys.stderr)
         return 2
