@@ -774,9 +774,12 @@ CLAIMS.append(Claim(
 
 
 def _panel_stresses(h: "Histories") -> Outcome:
-    X, node_plate, times, vm = h.fields("s72_basic", "von_mises_top")
-    _, _, _, vb = h.fields("s72_basic", "von_mises_bottom")
-    vm = np.maximum(np.nan_to_num(vm), np.nan_to_num(vb))
+    def von_mises(run: str):
+        """(points, node plate, times, von Mises of either face (times, nodes)) of a run."""
+        X, node_plate, times, top = h.fields(run, "von_mises_top")
+        bottom = h.fields(run, "von_mises_bottom")[3]
+        return X, node_plate, times, np.maximum(np.nan_to_num(top), np.nan_to_num(bottom))
+    X, node_plate, times, vm = von_mises("s72_basic")
     # each panel's nodes off its two hinge lines (the panels' reference x spans one length)
     ends = [np.isclose(X[:, 0], X[node_plate == p, 0].min()) |
             np.isclose(X[:, 0], X[node_plate == p, 0].max()) for p in (1, 2, 3, 4)]
@@ -795,9 +798,7 @@ def _panel_stresses(h: "Histories") -> Outcome:
             ok &= max(per) / max(min(per), 1e-300) < 1.5
         rows.append(f"t = {times[k]:.3g} s: " + "/".join(f"{v:.3g}" for v in per)
                     + " (off the hinge lines " + "/".join(f"{v:.3g}" for v in off) + ")")
-    _, _, tc, cold = h.fields("s72_no_thermal", "von_mises_top")
-    _, _, _, cold_b = h.fields("s72_no_thermal", "von_mises_bottom")
-    cold = np.maximum(np.nan_to_num(cold), np.nan_to_num(cold_b))
+    _, _, tc, cold = von_mises("s72_no_thermal")
     peak_cold = max(float(cold[int(np.argmin(np.abs(tc - tp)))].max())
                     for tp in (30.0, 60.0, 90.0, 120.0, 200.0))
     return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows)
