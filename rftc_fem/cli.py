@@ -131,8 +131,13 @@ def parser(description: str, script: str, t_end: float | None = None,
     if dt is not None:
         p.add_argument("--dt", type=positive, default=dt, help="time step (s)")
         p.add_argument("--tol", type=positive, default=None,
-                       help="adaptive step: local error tolerance (m) of [55], --dt is then "
-                            "the largest step (default: fixed step)")
+                       help="adaptive step: local error tolerance (m) of the positions (an "
+                            "angle or a temperature by the displacement it makes); --dt is "
+                            "then the largest step (default: fixed step)")
+        p.add_argument("--tol-temperature", type=positive, default=None, metavar="K",
+                       help="adaptive step: local error tolerance of the temperatures (K; T1 "
+                            "as the face-to-mid-plane difference), needs --tol (default: by "
+                            "their thermal strain against --tol)")
         p.add_argument("--checkpoint-every", type=Schedule.parse, default=None,
                        metavar="N|Ns", help="write a checkpoint into OUT/checkpoint every N "
                        "steps (200) or N seconds of wall time (300s)")
@@ -173,6 +178,8 @@ def parse(p: argparse.ArgumentParser, argv: Sequence[str] | None = None,
     dt, t_end = getattr(args, "dt", None), getattr(args, "t_end", None)
     if dt is not None and t_end is not None and dt > t_end:
         raise UsageError(f"argument --dt: {dt:g} s is longer than --t-end {t_end:g} s")
+    if getattr(args, "tol_temperature", None) is not None and args.tol is None:
+        raise UsageError("argument --tol-temperature: the adaptive step needs --tol (m) too")
     if check is not None:
         check(args)
     if getattr(args, "_run_directory", False):

@@ -168,6 +168,23 @@ def vertex_dofs(V: fem.FunctionSpace, vertices: np.ndarray) -> np.ndarray:
     return dofs[cells[:, None], layout[local]]
 
 
+def dof_weights(V: fem.FunctionSpace) -> np.ndarray:
+    """Per entry of a Function's array on ``V`` (owned and ghost, blocks unrolled): the largest
+    value its basis function takes in a cell. 1 for Lagrange spaces; for the BFS space 1 for
+    a value, 4/27 for a reference derivative (the cubic Hermite slope function s (1 - s)^2
+    peaks at s = 1/3) and (4/27)^2 for the mixed one. An error e_i of entry i moves the
+    field by at most weight_i * |e_i| in the value's unit (the plate: metres)."""
+    im = V.dofmap.index_map
+    w = np.ones(im.size_local + im.num_ghosts)
+    if V.dofmap.dof_layout.num_entity_dofs(0) == 4:  # the BFS space: 4 DOFs per vertex
+        dofs = compat.cell_dofs_array(V)
+        layout = np.array([V.dofmap.dof_layout.entity_dofs(0, k) for k in range(4)])
+        slope = 4.0 / 27.0
+        for slot, weight in ((D_XI, slope), (D_ETA, slope), (D_XI_ETA, slope * slope)):
+            w[dofs[:, layout[:, slot]].ravel()] = weight
+    return np.repeat(w, V.dofmap.index_map_bs)
+
+
 def vertex_coordinates(msh: dmesh.Mesh, vertices: np.ndarray) -> np.ndarray:
     """Material coordinates (n, 2) of local vertices."""
     tdim = msh.topology.dim

@@ -30,6 +30,22 @@ on the start.
 
 ``ThetaMethod`` for first-order fields p (temperatures), Eqs. (66-68):
 M (p_{n+1} - p_n)/h + theta R(p_{n+1}) + (1 - theta) R(p_n) = 0.
+
+Local error estimates (the adaptive step, rftc_fem/simulation.py), each against its
+``Tolerance``:
+- generalized-alpha: |(beta - 1/6) h^2 (qdd_{n+1} - qdd_n)| ([55]), per entry weighted into
+  metres by ``weights`` (an ANCF slope by the largest displacement its shape function makes,
+  a rigid body's angle by the arm to the farthest point of the scene);
+- theta-method: the truncation error (1/2 - theta) h^2 p^(2) + (1/6 - theta/2) h^3 p^(3),
+  with p^(2), p^(3) the second and third time derivatives from the divided differences of
+  the accepted states p_{n-2}, p_{n-1}, p_n and the trial p_{n+1} (on any step sequence).
+  Divided differences of the states, not of rates, also see the trapezoid's undamped
+  (-1)^n ringing of a stiff mode (T1 of a thin plate: tau = rho c h^2 / (12 k)), which is
+  an error of the step, not of the model. The entries are weighted into kelvin by
+  ``weights`` (T1 by half the thickness: the face-to-mid-plane difference), or into metres
+  by ``position_weights`` (the displacement a temperature error makes through thermal
+  strain) when no temperature tolerance is given. The first two steps of a run have no
+  p^(3) yet: an adaptive run starts small for them.
 """
 from __future__ import annotations
 
@@ -37,6 +53,24 @@ from dataclasses import dataclass
 
 import numpy as np
 from dolfinx import fem
+
+from .elements import dof_weights
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Local error tolerances of the adaptive step: ``position`` (m) for the mechanical
+    fields; ``temperature`` (K) for the temperatures, or None: a temperature error is judged
+    by the displacement it makes through thermal strain, against ``position``."""
+
+    position: float
+    temperature: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("position", "temperature"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise ValueError(f"{name} error tolerance must be positive, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -93,6 +127,7 @@ class AlphaArrays:
         self.q_hat, self.v_hat, self.acc_hat = (new(q) for _ in range(3))
         self.v = new(q)   # qd_{n+1} after update()
         self.q_n[:] = q
+        self.weights = np.ones(len(q))  # metres per unit of each entry's error (module doc)
         self.beta_p = 0.0   # beta' of Eq. (65)
         self.gamma_p = 0.0  # gamma' of Eq. (65)
         self.h = 0.0
@@ -139,14 +174,16 @@ class AlphaArrays:
             (1.0 - p.alpha_f)
         return a1, acc1
 
-    def local_error(self) -> float:
+    def local_error(self, tol: Tolerance) -> float:
         """Local truncation error estimate |(beta - 1/6) h^2 (qdd_{n+1} - qdd_n)|_inf of the
-        step just solved (the estimator of [55] for Newmark-type schemes)."""
+        step just solved (the estimator of [55] for Newmark-type schemes), weighted into
+        metres, over ``tol.position``: <= 1 passes."""
         _, acc1 = self._next()
-        d = acc1 - self.acc_n
+        d = self.weights * (acc1 - self.acc_n)
         if len(d) == 0:
             return 0.0
-        return float(abs(self.params.beta - 1.0 / 6.0) * self.h**2 * np.abs(d).max())
+        return float(abs(self.params.beta - 1.0 / 6.0) * self.h**2 * np.abs(d).max()
+                     / tol.position)
 
     def update(self) -> None:
         """Accept the step: q_n, qd_n, qdd_n, a_n <- values at t_{n+1}."""
@@ -196,6 +233,7 @@ class GeneralizedAlpha(AlphaArrays):
             return f.x.array
 
         super().__init__(q.x.array, params, new, predictor)
+        self.weights = dof_weights(V)
         fq_hat, fv_hat, facc_hat, fv = self._functions[4:8]
         fv.name = f"{q.name}_velocity"
         self.v_function = fv
@@ -212,7 +250,8 @@ class GeneralizedAlpha(AlphaArrays):
 
 
 class ThetaMethod:
-    """Theta-method state of one first-order field ``p`` (Eqs. 66-68)."""
+    """Theta-method state of one first-order field ``p`` (Eqs. 66-68), with the two states
+    before p_n for the local error estimate (module docstring)."""
 
     def __init__(self, p: fem.Function, theta: float = 0.5) -> None:
         if not 0.0 <= theta <= 1.0:
@@ -223,6 +262,12 @@ class ThetaMethod:
         self.p_n.x.array[:] = p.x.array
         self._inv_h = fem.Constant(p.function_space.mesh, 0.0)
         self.h = 0.0
+        n = len(p.x.array)
+        self.weights = dof_weights(p.function_space)   # unit of the tolerance per entry
+        self.position_weights: np.ndarray | None = None  # metres per unit, if known
+        self.past = np.zeros((2, n))     # p_{n-1}, p_{n-2}
+        self.past_h = np.zeros(2)        # t_n - t_{n-1}, t_{n-1} - t_{n-2}
+        self.known = 0                   # how many of them the run has reached
 
     @property
     def rate(self):
@@ -237,8 +282,33 @@ class ThetaMethod:
         self._inv_h.value = 1.0 / h
         self.p.x.array[:] = self.p_n.x.array
 
+    def local_error(self, tol: Tolerance) -> float:
+        """Largest weighted truncation error of the step just solved, (1/2 - theta) h^2 p^(2)
+        + (1/6 - theta/2) h^3 p^(3) by divided differences (module docstring), over the
+        tolerance of its kind: <= 1 passes. 0 before the run has two past states."""
+        if self.known < 2 or len(self.p.x.array) == 0:
+            return 0.0
+        h, (h1, h2) = self.h, self.past_h
+        p, p0, (p1, p2) = self.p.x.array, self.p_n.x.array, self.past
+        d10, d11, d12 = (p - p0) / h, (p0 - p1) / h1, (p1 - p2) / h2
+        d20, d21 = (d10 - d11) / (h + h1), (d11 - d12) / (h1 + h2)
+        d30 = (d20 - d21) / (h + h1 + h2)
+        th = self.theta
+        e = np.abs(2.0 * (0.5 - th) * h * h * d20) + np.abs((1.0 - 3.0 * th) * h**3 * d30)
+        if tol.temperature is not None:
+            return float(np.max(self.weights * e) / tol.temperature)
+        if self.position_weights is None:
+            raise ValueError("a temperature error tolerance is needed: this field has no "
+                             "thermal strain to judge its error by")
+        return float(np.max(self.position_weights * e) / tol.position)
+
     def update(self) -> None:
-        """Accept the step."""
+        """Accept the step: p_{n-2}, p_{n-1}, p_n <- p_{n-1}, p_n, p_{n+1}."""
+        self.past[1] = self.past[0]
+        self.past[0] = self.p_n.x.array
+        self.past_h[1] = self.past_h[0]
+        self.past_h[0] = self.h
+        self.known = min(2, self.known + 1)
         self.p_n.x.array[:] = self.p.x.array
 
     def restore(self) -> None:
@@ -246,9 +316,14 @@ class ThetaMethod:
         self.p.x.array[:] = self.p_n.x.array
 
     def state(self) -> dict[str, np.ndarray]:
-        """History of the last accepted step (checkpoint): p_n of Eq. (66)."""
-        return {"p_n": self.p_n.x.array}
+        """History of the last accepted steps (checkpoint): p_n of Eq. (66) and the two
+        states before it with their steps (the error estimate)."""
+        return {"p_n": self.p_n.x.array, "past": self.past, "past_h": self.past_h,
+                "known": np.array([self.known])}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Inverse of :meth:`state`."""
         self.p_n.x.array[:] = state["p_n"]
+        self.past[:] = state["past"]
+        self.past_h[:] = state["past_h"]
+        self.known = int(state["known"][0])

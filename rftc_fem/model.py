@@ -38,8 +38,10 @@ from __future__ import annotations
 
 from typing import Protocol, Sequence, runtime_checkable
 
+import numpy as np
 import ufl
 from dolfinx import fem
+from mpi4py import MPI
 
 from .assembly import GlobalTerm, MonolithicSystem
 from .checkpoint import Stateful
@@ -151,6 +153,14 @@ class BodyDynamics:
     def set_time(self, t: float) -> None:
         self.body.set_time(t)
 
+    def set_error_arm(self, arm: float) -> None:
+        """Units of the local error estimate: a position in metres, an angle times ``arm``
+        (m, the distance to the farthest point of the scene), a prescribed coordinate 0
+        (its path is given)."""
+        w = self.alpha.weights
+        w[:3], w[3:] = 1.0, arm
+        w[list(self.body.prescribed)] = 0.0
+
 
 class Model:
     """The parts of a scene, each added once, and the Simulation built from their roles.
@@ -252,12 +262,25 @@ class Model:
                          after_step=self.after_step_hooks(), prefix=prefix,
                          newton_options=newton_options, stages=stages,
                          limiters=self.limiters(), state_holders=self.state_holders())
+        self._set_error_arms(sim.comm)
         for hook in sim.before_step:
             hook(t0)
         for hook in sim.after_step:
             hook(t0)
         self.simulation = sim
         return sim
+
+
+    def _set_error_arms(self, comm) -> None:
+        """Each body's arm for its angles' local error: the largest distance from it to a
+        node of the plates; in a scene without plates 1 m (the tolerance then reads as rad too)."""
+        nodes = [p.plate.r.x.array.reshape(-1, 3)[p.alpha.weights[::3] == 1.0]
+                 for p in self.parts if isinstance(p, PlateDynamics)]
+        nodes = np.concatenate(nodes) if nodes else np.zeros((0, 3))
+        for p in self.parts:
+            if isinstance(p, BodyDynamics):
+                local = np.linalg.norm(nodes - p.body.q[:3], axis=1).max(initial=0.0)
+                p.set_error_arm(max(comm.allreduce(local, op=MPI.MAX), 1.0))
 
 
 _ROLES = (Fields, Term, Terms, Integrator, Integrated, TimeDependent, AfterStep, StepLimiter,

@@ -91,13 +91,20 @@ def _row(sample: Mapping[str, float] | None, names: Sequence[str]) -> list[float
 class Stepping:
     """The time stepping of a run: from t0 to t_end with step dt; ``dt_min``: smallest
     retried step (``Simulation.run``'s default when None); ``tol``: local error tolerance of
-    the adaptive step ([55]; dt is then the largest step), None: fixed dt."""
+    the adaptive step (m; dt is then the largest step), None: fixed dt; ``tol_temperature``:
+    its temperature tolerance (K; None: by the temperatures' thermal strain)."""
 
     t_end: float
     dt: float
     t0: float = 0.0
     dt_min: float | None = None
     tol: float | None = None
+    tol_temperature: float | None = None
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> "Stepping":
+        """From a scene's --t-end, --dt, --tol and --tol-temperature."""
+        return cls(args.t_end, args.dt, tol=args.tol, tol_temperature=args.tol_temperature)
 
 
 @dataclass(frozen=True)
@@ -131,12 +138,12 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
     writes checkpoints into ``out/checkpoint``, ``--restart DIR`` continues from one; its
     other values identify the run in the checkpoint (a restart must repeat them)."""
     t_end, dt, t0 = stepping.t_end, stepping.dt, stepping.t0
-    dt_min, tol = stepping.dt_min, stepping.tol
+    dt_min, tol, tol_t = stepping.dt_min, stepping.tol, stepping.tol_temperature
     comm = MPI.COMM_WORLD
     out = Path(out)
     start = time.perf_counter()
     opts = checkpoint.Options.from_args(args, scene=scene, dt=dt, tol=tol, dt_min=dt_min,
-                                        t0=t0, dofs=int(dofs))
+                                        tol_temperature=tol_t, t0=t0, dofs=int(dofs))
     stateful = checkpoint.holders(sim) if opts.every or opts.restart else {}
     ck = checkpoint.load(opts.restart, comm) if opts.restart is not None else None
     if ck is not None:  # refused before anything is written
@@ -157,7 +164,8 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
         out.mkdir(parents=True, exist_ok=True)
     comm.barrier()
     head = {"scene": scene, "status": "running", "dofs": int(dofs), "t_start": t0,
-            "t_end": t_end, "dt": dt, "tol": tol, "mpi_ranks": comm.size, **output.switches}
+            "t_end": t_end, "dt": dt, "tol": tol, "tol_temperature": tol_t,
+            "mpi_ranks": comm.size, **output.switches}
     io.write_summary(out / "summary.json", head)
     csv = io.ProbeCSV(out / "probes.csv", output.probe_names)
     counter = {"n": 0}
@@ -210,7 +218,8 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
     try:
         if ck is None:
             record(t0)
-        stats = sim.run(t0, t_end, dt, dt_min=dt_min, tol=tol, resume=ck is not None,
+        stats = sim.run(t0, t_end, dt, dt_min=dt_min, tol=tol, tol_temperature=tol_t,
+                        resume=ck is not None,
                         progress=(lambda t: bar.update(t - t0 - bar.n)) if bar else None)
     except KeyboardInterrupt as err:  # Simulation.run says when; add by which signal
         if not sim.stats.status.startswith("stopped"):

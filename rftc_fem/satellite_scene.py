@@ -64,6 +64,6 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,
                   "sun_direction": sun.direction})
     return run_scene(scene, sat.simulation, output, out,
-                     Stepping(args.t_end, args.dt, tol=args.tol), sat.dofs,
+                     Stepping.from_args(args), sat.dofs,
                      write_every=args.write_every, progress=not args.no_progress, args=args,
                      extra=summary)

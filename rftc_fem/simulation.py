@@ -5,10 +5,19 @@ one NewtonSolver. A step that fails to converge is rejected and retried with hal
 after ``grow_after`` accepted steps the step is doubled back toward the requested one. A run
 that cannot go on stops with the reason in ``status`` and leaves its outputs readable.
 
-With ``tol`` set, the step size is also controlled by the local error estimate of the
-second-order fields (Noels et al. [55]): a step whose estimate exceeds ``tol`` is rejected,
-and every step is resized by h_new = h * min(1.5, max(0.2, 0.8 (tol/err)^(1/3))), never beyond
-the requested dt.
+With ``tol`` set, the step size is also controlled by the local error estimates of every
+field (rftc_fem/integrators.py): the mechanical ones (Noels et al. [55]) in metres against
+``tol``, an ANCF slope and a rigid body's angle by the displacement they make; the
+temperatures against ``tol_temperature`` (K) or, without it, by the displacement their
+error makes through thermal strain, against ``tol``. E is the largest estimate over its
+tolerance; a step with E > 1 is rejected, and every step is resized by
+h_new = h * min(1.5, max(0.2, 0.8 E^(-1/3))), never beyond the requested dt; an accepted
+step whose factor lies in ``KEEP`` keeps its size (0.26 < E <= 0.70), so that Newton can
+keep its Jacobian, whose inertia part scales with 1/h^2 (rftc_fem/newton.py). An adaptive
+run starts at dt / 64 (the temperatures' estimate needs two past states; the growth of at
+most 1.5 a step then reaches dt in ten steps). The multipliers are algebraic unknowns and
+have no estimate of their own (as index-3 DAE codes leave them out of the error test):
+their effect, the reactions, moves the bodies and plates they join, and that is estimated.
 
 Step limiters (by default every integrator or global term with a ``max_step()`` method, e.g.
 ``Contact``, which resolves impacts) are asked after each converged Newton solve for the
@@ -39,11 +48,14 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .assembly import MonolithicSystem
-from .integrators import AlphaArrays, GeneralizedAlpha, ThetaMethod, check_predictor
+from .integrators import (AlphaArrays, GeneralizedAlpha, ThetaMethod, Tolerance,
+                          check_predictor)
 from .joints import Multipliers
 from .newton import NewtonSolver
 
 log = logging.getLogger(__name__)
+
+KEEP = (0.9, 1.25)  # step factors of an accepted adaptive step that leave the step as it is
 
 
 class StopRequest:
@@ -160,9 +172,9 @@ class Simulation:
             if name not in ("status", "wall_time_s"):
                 setattr(self.stats, name, type(value)(state[f"stats_{name}"]))
 
-    def local_error(self) -> float:
-        """Largest local error estimate over the second-order integrators and ranks."""
-        errs = [it.local_error() for it in self.integrators if hasattr(it, "local_error")]
+    def local_error(self, tol: Tolerance) -> float:
+        """Largest local error estimate over its tolerance, over the integrators and ranks."""
+        errs = [it.local_error(tol) for it in self.integrators if hasattr(it, "local_error")]
         return self.comm.allreduce(max(errs, default=0.0), op=MPI.MAX)
 
     def initial_accelerations(self, t0: float = 0.0, tau: float = 1e-4) -> None:
@@ -289,25 +301,29 @@ class Simulation:
 
     def run(self, t0: float, t_end: float, dt: float, dt_min: float | None = None,
             grow_after: int = 4, progress: Callable[[float], None] | None = None,
-            tol: float | None = None, resume: bool = False) -> RunStats:
+            tol: float | None = None, resume: bool = False,
+            tol_temperature: float | None = None) -> RunStats:
         """Integrate to t_end with target (maximum) step dt; returns the run statistics.
 
-        ``resume``: continue from ``self.loop`` (time, step size, growth counter restored
-        by ``set_state``) instead of starting at t0 with dt."""
+        ``tol`` (m), ``tol_temperature`` (K): the adaptive step's tolerances (module
+        docstring); ``resume``: continue from ``self.loop`` (time, step size, growth counter
+        restored by ``set_state``) instead of starting at t0 with dt (dt / 64 if adaptive)."""
         if resume and self.loop is None:
             raise RuntimeError("Simulation.run(resume=True) without a restored loop state")
         t0 = self.loop.t if resume else t0
         if not dt > 0:
             raise ValueError(f"dt must be positive, got {dt!r}")
-        if tol is not None and not tol > 0:
-            raise ValueError(f"error tolerance must be positive, got {tol!r}")
+        if tol_temperature is not None and tol is None:
+            raise ValueError("a temperature error tolerance needs the position tolerance too")
+        tolerance = None if tol is None else Tolerance(tol, tol_temperature)
         if not t_end > t0:
             raise ValueError(f"t_end ({t_end!r}) must exceed the start time ({t0!r})")
         dt_min = dt * 2.0**-12 if dt_min is None else dt_min
         st = self.stats
         st.status = "running"
         start = time.perf_counter()
-        t, h, good = (self.loop.t, self.loop.h, self.loop.good) if resume else (t0, dt, 0)
+        t, h, good = (self.loop.t, self.loop.h, self.loop.good) if resume else \
+            (t0, dt if tol is None else dt / 64.0, 0)
         self.loop = LoopState(t, h, good)
         h_solved = None
         st.t = t
@@ -356,18 +372,19 @@ class Simulation:
                         it.restore()
                     h, good = limit, 0
                     continue
-                if tol is not None:
-                    err = self.local_error()
-                    factor = min(1.5, max(0.2, 0.8 * (tol / err) ** (1.0 / 3.0))) \
-                        if err > 0 else 2.0
-                    if err > tol and h_step * factor >= dt_min:
+                if tolerance is not None:
+                    err = self.local_error(tolerance)
+                    factor = min(1.5, max(0.2, 0.8 * err ** (-1.0 / 3.0))) \
+                        if err > 0 else 1.5
+                    if err > 1.0 and h_step * factor >= dt_min:
                         st.rejected_steps += 1
                         st.error_rejections += 1
                         for it in self.integrators:
                             it.restore()
                         h = h_step * factor
                         continue
-                    h = min(dt, h_step * factor)
+                    if not KEEP[0] <= factor < KEEP[1]:
+                        h = min(dt, h_step * factor)
                 for it in self.integrators:
                     it.update()
                 t += h_step

@@ -21,13 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 import ufl
 from dolfinx import fem
+from mpi4py import MPI
 
 from forms import heat as heat_forms
 from forms.heat import ThermalMaterial
 from forms.plate import normal
 
 from . import compat
-from .elements import cell_frame, hermite_interpolate
+from .elements import cell_frame, dof_weights, hermite_interpolate
 from .integrators import ThetaMethod
 from .plate import Plate, material_constants
 
@@ -190,6 +191,7 @@ class ThermalPlate:
         self.V = temperature_space(msh, space)
         self.T = fem.Function(self.V, name=f"{plate.name}_T")
         self.integrator = HeatIntegrator(self.T, theta, plate.r)
+        self._set_error_weights()
         plate.T0, plate.T1 = self.T[0], self.T[1]
         # a rising sun's flux at t0 is the risen fraction at t0: none
         self.solar_flux = fem.Constant(msh, float(self.sun.flux) * self._risen(0.0))
@@ -303,6 +305,26 @@ class ThermalPlate:
         """(T, heat residual with the configuration of the last step) for a staggered step
         (Model role); none for RFC."""
         return [(self.T, self.residual(self.integrator.r_n))] if self.enabled else []
+
+    def _set_error_weights(self) -> None:
+        """Units of the local error estimate of T = [T0, T1] (rftc_fem/integrators.py): in
+        kelvin, T1 (K/m) times half the thickness (the face-to-mid-plane difference); in
+        metres, the displacement over the plate's span L that the error makes through the
+        thermal strain: alpha L per K of T0 (stretching), alpha L^2 / 2 per K/m of T1 (the
+        thermal curvature alpha T1 over a cantilever of length L)."""
+        m, x = self.plate.material, self.plate.mesh.geometry.x[:, :2]
+        comm = self.plate.mesh.comm
+        lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+        if len(x):
+            lo, hi = x.min(axis=0), x.max(axis=0)
+        lo, hi = (np.array([comm.allreduce(float(v), op=op) for v in a])
+                  for a, op in ((lo, MPI.MIN), (hi, MPI.MAX)))
+        span = float(np.hypot(*(hi - lo)))
+        alpha = max(abs(m.alpha_x), abs(m.alpha_y))
+        it = self.integrator
+        base, blocks = dof_weights(self.V), len(it.weights) // 2  # entries T0, T1, T0, ...
+        it.weights = base * np.tile([1.0, 0.5 * m.thickness], blocks)
+        it.position_weights = base * np.tile([alpha * span, 0.5 * alpha * span**2], blocks)
 
     def time_integrators(self) -> list[HeatIntegrator]:
         """The theta-method state of T (Model role); none for RFC."""

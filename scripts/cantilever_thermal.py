@@ -99,7 +99,7 @@ def main(args: argparse.Namespace) -> dict:
         return {"checks": result}
 
     summary = run_scene("cantilever_thermal", sim, output, args.out,
-                        Stepping(args.t_end, args.dt, tol=args.tol), dofs,
+                        Stepping.from_args(args), dofs,
                         write_every=args.write_every, progress=not args.no_progress, args=args,
                         extra=checks).summary
     if comm.rank == 0:

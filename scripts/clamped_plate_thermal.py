@@ -93,7 +93,7 @@ def main(args: argparse.Namespace) -> dict:
                            "T_cr_strip_nu0": np.pi**2 * m.thickness**2 / (3.0 * args.alpha * L**2)}}
 
     summary = run_scene("clamped_plate_thermal", sim, output, args.out,
-                        Stepping(args.t_end, args.dt), dofs, write_every=args.write_every,
+                        Stepping.from_args(args), dofs, write_every=args.write_every,
                         progress=not args.no_progress, args=args, extra=closed_forms).summary
     if comm.rank == 0:
         checks = summary["checks"]

@@ -139,7 +139,7 @@ def main(args: argparse.Namespace) -> dict:
                          switches=scene.switches, picture_times=args.pictures or (),
                          picture=picture)
     run = run_scene("deploy_array", scene.simulation, output, Path(args.out),
-                    Stepping(args.t_end, args.dt, tol=args.tol), scene.dofs,
+                    Stepping.from_args(args), scene.dofs,
                     write_every=args.write_every, progress=not args.no_progress,
                     extra=constraint_summary, args=args)
     return run.summary

@@ -136,6 +136,16 @@ def test_satellite_restart_with_rejected_steps_is_bit_for_bit(tmp_path, ranks):
 
 
 @pytest.mark.slow
+def test_adaptive_satellite_restart_is_bit_for_bit(tmp_path):
+    """Quick satellite with the adaptive step (--tol): the step sizes and the temperatures'
+    past states of the error estimate come back from the checkpoint."""
+    summary = _restart_matches(tmp_path, "satellite_array",
+                               ["--quick", "--no-progress", "--pictures", "--tol", "1e-4"], 1,
+                               t_stop=0.5, stop_every=9, every=1, t_end=1.0)
+    assert summary["dt_min_used"] < summary["dt"] / 32     # the adaptive start
+
+
+@pytest.mark.slow
 def test_sigkill_leaves_a_loadable_checkpoint(tmp_path):
     """A run killed (SIGKILL) while it writes checkpoints every step: the last complete one
     loads, and a restart from it matches the uninterrupted run."""

@@ -76,6 +76,8 @@ def _refused(script, *args, out):
     ("satellite_array", ["--nx", "0"], "--nx"),
     ("satellite_array", ["--dt", "-1"], "--dt"),                    # was finished-looking PNGs
     ("satellite_array", ["--tol", "0"], "--tol"),
+    ("satellite_array", ["--tol-temperature", "1e-3"], "--tol-temperature"),  # needs --tol
+    ("deploy_array", ["--tol", "1e-4", "--tol-temperature", "-1"], "--tol-temperature"),
     ("satellite_array", ["--t-end", "inf"], "--t-end"),
     ("satellite_array", ["--dt", "0.5", "--t-end", "0.1"], "--dt"),
     ("deploy_array", ["--theta0", "200"], "'200'"),                 # degrees, as typed

@@ -3,9 +3,10 @@
 # Each run is the scene's own script in a fresh process (forms compiled by a warm-up run, so
 # no JIT time is counted); wall time is the run's `wall_time_s` (time stepping + output).
 # Error: max over t of |p - p_ref| / max |p_ref| for the scene's probe (satellite: P.w, the
-# free corner's deflection in the hub frame; deployment: Q.z, the height of hinge h_3) against
-# a reference run on a mesh twice as fine with a step `--ref-factor` times the smallest one.
-# Swept: meshes, fixed steps, rho_inf, and the adaptive step ([55], `--tol`).
+# free corner's deflection in the hub frame; deployment: Q.z, the height of hinge h_3) and
+# for its temperature gradient (P.T1; Q.T1), against a reference run on a mesh twice as fine
+# with a step `--ref-factor` times the smallest one. Swept: meshes, fixed steps, rho_inf, and
+# the adaptive step (`--tol`, whose estimate covers the plate, the hub and the temperatures).
 #
 # Explicit RK4 is compared on the coupled cantilever (scripts/bench/bench_work_precision.py):
 # the hub's and the joints' multipliers make these scenes index-3 DAEs, which an explicit
@@ -30,10 +31,10 @@ from rftc_fem.script_runs import run_script
 
 
 SCENES = {
-    "satellite": {"script": "satellite_array.py", "probe": "P.w",
+    "satellite": {"script": "satellite_array.py", "probe": "P.w", "temperature": "P.T1",
                   "args": ["--model", "rftc", "--pictures", "--write-every", "100000"],
                   "meshes": [(8, 1), (16, 2)], "ref_mesh": (32, 4)},
-    "deployment": {"script": "deploy_array.py", "probe": "Q.z",
+    "deployment": {"script": "deploy_array.py", "probe": "Q.z", "temperature": "Q.T1",
                    "args": ["--thermal", "on", "--contact", "on", "--pictures",
                             "--write-every", "100000"],
                    "meshes": [(2, 2), (4, 2)], "ref_mesh": (8, 4)},
@@ -47,12 +48,15 @@ def run(scene: str, out: Path, t_end: float, nx: int, ny: int, dt: float,
     args = [*sc["args"], "--t-end", t_end, "--dt", dt, "--nx", nx, "--ny", ny,
             "--rho-inf", rho_inf, *(["--tol", tol] if tol is not None else [])]
     r = run_script(sc["script"], args, out)
-    return {**r.summary, "t": r.probes["t"], "p": r.probes[sc["probe"]]}
+    return {**r.summary, "t": r.probes["t"], "p": r.probes[sc["probe"]],
+            "T": r.probes[sc["temperature"]]}
 
 
-def error(s: dict, ref: dict) -> float:
-    return float(np.abs(np.interp(ref["t"], s["t"], s["p"]) - ref["p"]).max()
-                 / np.abs(ref["p"]).max())
+def error(s: dict, ref: dict, key: str = "p") -> float:
+    """max |s - ref| / max |ref| (NaN for a reference that stays 0, e.g. T1 in the shadow)."""
+    scale = np.abs(ref[key]).max()
+    return float(np.abs(np.interp(ref["t"], s["t"], s[key]) - ref[key]).max() / scale) \
+        if scale > 0 else float("nan")
 
 
 def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[float],
@@ -70,12 +74,14 @@ def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[floa
         ok = s["status"] == "completed"
         r = {"scene": scene, "method": method, "mesh": f"{mesh[0]}x{mesh[1]}", "dt": dt,
              "tol": tol, "rho_inf": rho_inf, "dofs": s["dofs"],
-             "error": error(s, ref) if ok else float("nan"), "wall_s": s["wall_time_s"],
+             "error": error(s, ref) if ok else float("nan"),
+             "error_T1": error(s, ref, "T") if ok else float("nan"), "wall_s": s["wall_time_s"],
              "steps": s["steps"], "rejected": s["rejected_steps"],
              "newton": s["newton_iterations"], "status": s["status"]}
         rows.append(r)
         print(f"  {method:9s} {r['mesh']:>5s} dt={dt:<7g} tol={str(tol):7s} "
-              f"rho_inf={rho_inf:<4g} error={r['error']:.3e} wall={r['wall_s']:7.1f} s "
+              f"rho_inf={rho_inf:<4g} error={r['error']:.3e} T1={r['error_T1']:.3e} "
+              f"wall={r['wall_s']:7.1f} s "
               f"steps={r['steps']}", flush=True)
 
     for mesh in sc["meshes"]:
@@ -120,7 +126,7 @@ def main() -> None:
                    "bench_work_precision_scenes", t_end=20.0, run_directory=False)
     p.add_argument("--scenes", nargs="+", choices=tuple(SCENES), default=list(SCENES))
     p.add_argument("--dts", type=cli.positive, nargs="+", default=[0.2, 0.1, 0.05])
-    p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-3, 1e-4])
+    p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-3, 1e-4, 1e-5])
     p.add_argument("--rho-infs", type=cli.unit_interval, nargs="+", default=[0.6, 0.9, 0.0])
     p.add_argument("--ref-factor", type=cli.positive, default=4.0)
     args = cli.parse(p, quick=dict(t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9]))
@@ -137,11 +143,12 @@ def main() -> None:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print("| scene | method | mesh | dt | tol | rho_inf | error | wall (s) | steps |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| scene | method | mesh | dt | tol | rho_inf | error | T1 error | wall (s) | steps |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scene']} | {r['method']} | {r['mesh']} | {r['dt']:g} | {r['tol']} | "
-              f"{r['rho_inf']:g} | {r['error']:.2e} | {r['wall_s']:.1f} | {r['steps']} |")
+              f"{r['rho_inf']:g} | {r['error']:.2e} | {r['error_T1']:.2e} | {r['wall_s']:.1f} | "
+              f"{r['steps']} |")
 
 
 if __name__ == "__main__":
