@@ -23,3 +23,17 @@ def test_quick_run_writes_both_codes_for_every_case(tmp_path):
     # 8 x 2 elements: both within 1e-3 of the elastica tip (measured 3.7e-4 and 1.6e-4)
     assert static["ours"] < 1e-3
     assert static["exudyn"] < 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.serial
+def test_quick_maneuver_agrees_between_the_codes(tmp_path):
+    """scripts/bench/bench_exudyn_maneuver.py --quick: both plates, driven through the first
+    10 s of Eq. (54), stay within 1 % of max |w_P| of our 16 x 2 reference (measured 3.6e-3
+    to 4.4e-3 ours, 0.7e-3 to 1.8e-3 Exudyn, on 8 x 1): the same scene in both codes."""
+    run_script("bench/bench_exudyn_maneuver", "--quick", "--out", str(tmp_path))
+    assert (tmp_path / "bench_exudyn_maneuver.png").stat().st_size > 0
+    with open(tmp_path / "bench_exudyn_maneuver.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert {r["code"] for r in rows} == {"ours", "exudyn"}
+    assert all(r["status"] == "completed" and float(r["error"]) < 1e-2 for r in rows), rows
