@@ -17,6 +17,8 @@
 # python scripts/bench/bench_work_precision_scenes.py               # both scenes, CSV + plots
 # python scripts/bench/bench_work_precision_scenes.py --quick       # < 5 min, same table shape
 # python scripts/bench/bench_work_precision_scenes.py --scenes satellite
+# python scripts/bench/bench_work_precision_scenes.py --scenes deployment --t-end 200 \
+#     --meshes 4x2 --ref-mesh 4x2 --dts 0.2 0.05 --tols 1e-3 --rho-infs 0.6   # time error
 # ```
 from __future__ import annotations
 
@@ -60,8 +62,12 @@ def error(s: dict, ref: dict, key: str = "p") -> float:
 
 
 def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[float],
-          rho_infs: list[float], ref_factor: float) -> list[dict]:
-    sc = SCENES[scene]
+          rho_infs: list[float], ref_factor: float, meshes: list[tuple[int, int]] | None = None,
+          ref_mesh: tuple[int, int] | None = None) -> list[dict]:
+    """The scene's rows; ``meshes``, ``ref_mesh``: instead of the scene's (the reference on
+    a benchmarked mesh measures the time error alone)."""
+    sc = {**SCENES[scene], **({"meshes": meshes} if meshes else {}),
+          **({"ref_mesh": ref_mesh} if ref_mesh else {})}
     run(scene, out / "warmup", 0.2, *sc["meshes"][0], max(dts), 0.6)  # JIT compile
     ref = run(scene, out / "reference", t_end, *sc["ref_mesh"], min(dts) / ref_factor, 0.6)
     print(f"{scene}: reference {sc['ref_mesh']} dt = {min(dts) / ref_factor:g} s, "
@@ -97,6 +103,17 @@ def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[floa
     return rows
 
 
+def mesh_size(text: str) -> tuple[int, int]:
+    """NXxNY, e.g. 4x2."""
+    try:
+        nx, ny = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"a mesh is NXxNY, e.g. 4x2, got {text!r}") from None
+    if nx < 1 or ny < 1:
+        raise ValueError(f"a mesh needs at least 1 x 1 cells, got {text!r}")
+    return nx, ny
+
+
 def plot(rows: list[dict], scene: str, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -129,6 +146,10 @@ def main() -> None:
     p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-3, 1e-4, 1e-5])
     p.add_argument("--rho-infs", type=cli.unit_interval, nargs="+", default=[0.6, 0.9, 0.0])
     p.add_argument("--ref-factor", type=cli.positive, default=4.0)
+    p.add_argument("--meshes", type=mesh_size, nargs="+", default=None, metavar="NXxNY",
+                   help="meshes (default: the scene's)")
+    p.add_argument("--ref-mesh", type=mesh_size, default=None, metavar="NXxNY",
+                   help="the reference's mesh (default: the scene's, twice the finest)")
     args = cli.parse(p, quick=dict(t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9]))
     if MPI.COMM_WORLD.size > 1:
         p.error("run serially: each case is started as its own process")
@@ -136,7 +157,7 @@ def main() -> None:
     rows = []
     for scene in args.scenes:
         rs = bench(scene, out / scene, args.t_end, args.dts, args.tols, args.rho_infs,
-                   args.ref_factor)
+                   args.ref_factor, args.meshes, args.ref_mesh)
         plot(rs, scene, out / f"work_precision_{scene}.png")
         rows += rs
     with open(out / "work_precision_scenes.csv", "w", newline="") as f:
