@@ -312,7 +312,10 @@ def sweep_run(name: str, value: str) -> str:
     return "s711_rftc" if value == BASE[name] else f"s712_{name}_{value}"
 
 
-for _name, _values in SWEEPS.items():
+# the growth's trend in alpha_0 (claim 7.1.2-b) on more angles than Fig. 15 shows, up to
+# grazing incidence
+TREND_ANGLES = ("45", "55", "65", "75", "80", "85")
+for _name, _values in (*SWEEPS.items(), ("solar-angle", TREND_ANGLES)):
     for _v in _values:
         if _v != BASE[_name]:
             RUNS[sweep_run(_name, _v)] = Run("satellite_array", ("--model", "rftc", f"--{_name}",
@@ -323,11 +326,11 @@ FIGURES.append(Figure("fig15_sweeps", "Fig. 15: omega_y of the hub for the three
     for name, values in SWEEPS.items())))
 
 
-def _sweep(name: str, measure: str, expect: str):
-    """Claim on the trend of the mean of w_P or the growth of omega_y along a sweep; expect
-    'decreasing'/'increasing' in the swept value."""
+def _sweep(name: str, measure: str, expect: str, values: tuple[str, ...] | None = None):
+    """Claim on the trend of the mean of w_P or the growth of omega_y along a sweep (its
+    Fig. 15 values, or ``values``); expect 'decreasing'/'increasing' in the swept value."""
     def evaluate(h: "Histories") -> Outcome:
-        vals = SWEEPS[name]
+        vals = SWEEPS[name] if values is None else values
         ms = []
         for v in vals:
             r = sweep_run(name, v)
@@ -341,7 +344,8 @@ def _sweep(name: str, measure: str, expect: str):
         sign = 1.0 if expect == "increasing" else -1.0
         shown = all(sign * d > 2 * e for d, e in diffs)
         text = ", ".join(f"{v}: {m}" for v, m in zip(vals, ms))
-        return Outcome(text, verdict(shown))
+        top = int(np.argmax([m.value for m in ms]))
+        return Outcome(f"{text} (largest at {vals[top]})", verdict(shown))
     return evaluate
 
 
@@ -353,13 +357,13 @@ CLAIMS.append(Claim(
 CLAIMS.append(Claim(
     "7.1.2-b", "Sec. 7.1.2, Fig. 15a", "with the decrease of the solar angle, the thermally "
     "induced vibration also decreases", "growth rate of the omega_y cycle amplitudes at "
-    "alpha_0 = 45, 65, 80 deg: increasing in alpha_0",
-    _sweep("solar-angle", "growth", "increasing"),
+    f"alpha_0 = {', '.join(TREND_ANGLES)} deg (Fig. 15's three and more toward grazing "
+    "incidence): increasing in alpha_0, each step beyond 2 errors",
+    _sweep("solar-angle", "growth", "increasing", TREND_ANGLES),
     reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): the growth "
-           "rate is largest at 65 deg of the three angles (1.2e-3, 2.0e-3, 1.2e-3 1/s at 45, "
-           "65, 80 deg, errors ~9e-5): the paper's trend holds from 45 to 65 deg, not from 65 "
-           "to 80 deg. Why the growth falls again toward grazing incidence is not yet "
-           "investigated"))
+           "rate rises from 45 deg to its largest value (the measure) and falls from there "
+           "toward grazing incidence, so the paper's trend holds only below that angle. Why "
+           "it falls is not yet investigated"))
 CLAIMS.append(Claim(
     "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
     "coefficient k/(rho c)), the thermally induced vibration also weakens",
@@ -1209,24 +1213,28 @@ def existing(name: str, run: Run, base: Path, quick: bool) -> dict:
 
 
 def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]],
-           figures: dict[str, str], wall: float | None, quick: bool) -> str:
+           figures: dict[str, str], wall: float | None, quick: bool,
+           partial: bool = False) -> str:
     """docs/paper.md: per claim the paper's words, our number, the verdict and the reason.
-    ``wall``: the pipeline's wall time, None for ``--report-only``."""
+    ``wall``: the pipeline's wall time, None for ``--report-only``; ``partial``: the pipeline
+    made only some runs (``--only``), so its time is not the whole pipeline's."""
     counts: dict[str, int] = {}
     for _, o in outcomes:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1
     run_walls = [r["wall_time_s"] for r in records if r.get("wall_time_s") is not None]
-    if wall is not None:
+    made = (f"({sum(not r['reused'] for r in records)} runs made, "
+            f"{sum(r['reused'] for r in records)} reused)")
+    if wall is not None and not partial:
         timing = (f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
-                  f"({sum(not r['reused'] for r in records)} runs made, "
-                  f"{sum(r['reused'] for r in records)} reused).")
+                  f"{made}.")
     else:
         stale = sum(not r["current"] for r in records)
-        last = base / "paper.md"        # the last full pipeline's time, kept over a redraw
+        last = base / "paper.md"        # the last whole pipeline's time, kept over a redraw
         kept = re.search(r"Wall time of the whole pipeline: [^)]*\)\.",
                          last.read_text() if last.is_file() else "")
         timing = (f"{kept.group(0)} " if kept else "") + (
-                  f"Report redrawn from the runs already there (`--report-only`): "
+                  f"A partial pipeline (`--only`): {wall:.0f} s {made}." if wall is not None
+                  else f"Report redrawn from the runs already there (`--report-only`): "
                   f"{len(records) - stale} of {len(records)} runs were made by the code here, "
                   f"{stale} by other code. The runs' own wall times add up to "
                   f"{sum(run_walls):.0f} s (longest {max(run_walls, default=0.0):.0f} s).")
@@ -1318,7 +1326,7 @@ def main(argv: list[str] | None = None) -> dict:
     figures = {f.name: draw(f, h, base) for f in FIGURES}
     outcomes = [(c, check(c, h)) for c in CLAIMS]
     text = report(base, records, outcomes, figures, None if args.report_only else wall,
-                  args.quick)
+                  args.quick, partial=args.only is not None)
     (base / "paper.md").write_text(text)
     (base / "claims.json").write_text(json.dumps(
         [{"id": c.id, "where": c.where, "words": c.words, "quantity": c.quantity,
