@@ -18,7 +18,8 @@
 # python scripts/bench/bench_work_precision_scenes.py --quick       # < 5 min, same table shape
 # python scripts/bench/bench_work_precision_scenes.py --scenes satellite
 # python scripts/bench/bench_work_precision_scenes.py --scenes deployment --t-end 200 \
-#     --meshes 4x2 --ref-mesh 4x2 --dts 0.2 0.05 --tols 1e-3 --rho-infs 0.6   # time error
+#     --meshes 4x2 --ref-mesh 4x2 --dts 0.2 0.05 --tols 1e-3 --rho-infs 0.6 \
+#     --error-until 60                          # the time error, before the dead point
 # ```
 from __future__ import annotations
 
@@ -54,18 +55,21 @@ def run(scene: str, out: Path, t_end: float, nx: int, ny: int, dt: float,
             "T": r.probes[sc["temperature"]]}
 
 
-def error(s: dict, ref: dict, key: str = "p") -> float:
-    """max |s - ref| / max |ref| (NaN for a reference that stays 0, e.g. T1 in the shadow)."""
-    scale = np.abs(ref[key]).max()
-    return float(np.abs(np.interp(ref["t"], s["t"], s[key]) - ref[key]).max() / scale) \
+def error(s: dict, ref: dict, key: str = "p", until: float = np.inf) -> float:
+    """max |s - ref| / max |ref| over t <= ``until`` (NaN for a reference that stays 0 there,
+    e.g. T1 in the shadow)."""
+    m = ref["t"] <= until
+    scale = np.abs(ref[key][m]).max()
+    return float(np.abs(np.interp(ref["t"][m], s["t"], s[key]) - ref[key][m]).max() / scale) \
         if scale > 0 else float("nan")
 
 
 def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[float],
           rho_infs: list[float], ref_factor: float, meshes: list[tuple[int, int]] | None = None,
-          ref_mesh: tuple[int, int] | None = None) -> list[dict]:
+          ref_mesh: tuple[int, int] | None = None, until: float = np.inf) -> list[dict]:
     """The scene's rows; ``meshes``, ``ref_mesh``: instead of the scene's (the reference on
-    a benchmarked mesh measures the time error alone)."""
+    a benchmarked mesh measures the time error alone); ``until``: the errors' window ends
+    there ."""
     sc = {**SCENES[scene], **({"meshes": meshes} if meshes else {}),
           **({"ref_mesh": ref_mesh} if ref_mesh else {})}
     run(scene, out / "warmup", 0.2, *sc["meshes"][0], max(dts), 0.6)  # JIT compile
@@ -80,8 +84,9 @@ def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[floa
         ok = s["status"] == "completed"
         r = {"scene": scene, "method": method, "mesh": f"{mesh[0]}x{mesh[1]}", "dt": dt,
              "tol": tol, "rho_inf": rho_inf, "dofs": s["dofs"],
-             "error": error(s, ref) if ok else float("nan"),
-             "error_T1": error(s, ref, "T") if ok else float("nan"), "wall_s": s["wall_time_s"],
+             "error": error(s, ref, until=until) if ok else float("nan"),
+             "error_T1": error(s, ref, "T", until) if ok else float("nan"),
+             "wall_s": s["wall_time_s"],
              "steps": s["steps"], "rejected": s["rejected_steps"],
              "newton": s["newton_iterations"], "status": s["status"]}
         rows.append(r)
@@ -148,6 +153,8 @@ def main() -> None:
     p.add_argument("--ref-factor", type=cli.positive, default=4.0)
     p.add_argument("--meshes", type=mesh_size, nargs="+", default=None, metavar="NXxNY",
                    help="meshes (default: the scene's)")
+    p.add_argument("--error-until", type=cli.positive, default=None, metavar="T",
+                   help="measure the errors over t <= T s only (default: the whole run)")
     p.add_argument("--ref-mesh", type=mesh_size, default=None, metavar="NXxNY",
                    help="the reference's mesh (default: the scene's, twice the finest)")
     args = cli.parse(p, quick=dict(t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9]))
@@ -157,7 +164,8 @@ def main() -> None:
     rows = []
     for scene in args.scenes:
         rs = bench(scene, out / scene, args.t_end, args.dts, args.tols, args.rho_infs,
-                   args.ref_factor, args.meshes, args.ref_mesh)
+                   args.ref_factor, args.meshes, args.ref_mesh,
+                   np.inf if args.error_until is None else args.error_until)
         plot(rs, scene, out / f"work_precision_{scene}.png")
         rows += rs
     with open(out / "work_precision_scenes.csv", "w", newline="") as f:
