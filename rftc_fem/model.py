@@ -143,6 +143,7 @@ class BodyDynamics:
         self.term = term
         self.body = term.body
         self.alpha = self.body.integrate(params)
+        self.arm = 1.0
 
     def global_terms(self) -> list[GlobalTerm]:
         return [self.term]
@@ -151,12 +152,16 @@ class BodyDynamics:
         return [self.alpha]
 
     def set_time(self, t: float) -> None:
+        held = set(self.body.prescribed)
         self.body.set_time(t)
+        if set(self.body.prescribed) != held:   # a coordinate released
+            self.set_error_arm(self.arm)
 
     def set_error_arm(self, arm: float) -> None:
         """Units of the local error estimate: a position in metres, an angle times ``arm``
-        (m, the distance to the farthest point of the scene), a prescribed coordinate 0
-        (its path is given)."""
+        (m, the distance to the farthest point of the scene), a coordinate held at the
+        step's time 0 (its path is given)."""
+        self.arm = arm
         w = self.alpha.weights
         w[:3], w[3:] = 1.0, arm
         w[list(self.body.prescribed)] = 0.0
@@ -269,7 +274,6 @@ class Model:
             hook(t0)
         self.simulation = sim
         return sim
-
 
     def _set_error_arms(self, comm) -> None:
         """Each body's arm for its angles' local error: the largest distance from it to a

@@ -104,7 +104,7 @@ class RigidBody:
 
     ``force(t)`` and ``torque(t)`` (inertial frame) are optional callables. Coordinates
     can be prescribed with :meth:`prescribe` (e.g. the satellite's fixed translation and
-    driven rotation of Sec. 7.1.3).
+    driven rotation of Sec. 7.1.3), up to a release time after which they are free.
     """
 
     def __init__(self, name: str, mass: float, inertia: Sequence[Sequence[float]] | Sequence[float],
@@ -128,15 +128,20 @@ class RigidBody:
         self.force = force
         self.torque = torque
         self.gravity = None if gravity is None else np.asarray(gravity, float)
-        self.prescribed: dict[int, Callable[[float], float]] = {}
+        self.prescribed: dict[int, Callable[[float], float]] = {}   # held at the step's time
+        self._prescriptions: dict[int, tuple[Callable[[float], float], float | None]] = {}
         self.alpha: AlphaArrays | None = None
         self.t = 0.0
 
     # -- set-up -------------------------------------------------------------------------
-    def prescribe(self, index: int, value: Callable[[float], float]) -> None:
-        """Hold coordinate ``index`` (0-2: r_c, 3-5: Cardan angles) at value(t)."""
+    def prescribe(self, index: int, value: Callable[[float], float],
+                  until: float | None = None) -> None:
+        """Hold coordinate ``index`` (0-2: r_c, 3-5: Cardan angles) at value(t); with
+        ``until``, only in the steps that end by then: a step ending later is solved with the
+        coordinate free, from the state the prescription left (its released motion)."""
         if index not in range(6):
             raise ValueError(f"rigid body {self.name!r}: coordinate index must be 0..5, got {index!r}")
+        self._prescriptions[index] = (value, None if until is None else float(until))
         self.prescribed[index] = value
 
     def integrate(self, params: AlphaParameters) -> AlphaArrays:
@@ -145,8 +150,11 @@ class RigidBody:
         return self.alpha
 
     def set_time(self, t: float) -> None:
-        """Time of the step being solved; prescribed coordinates set to their values."""
+        """Time of the step being solved: the coordinates held in it (not released before
+        t, a step ending at the release time still held) set to their values."""
         self.t = t
+        self.prescribed = {k: f for k, (f, until) in self._prescriptions.items()
+                           if until is None or t - until <= 1e-9 * max(1.0, abs(until))}
         for k, f in self.prescribed.items():
             self.q[k] = f(t)
 

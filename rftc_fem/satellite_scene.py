@@ -19,10 +19,12 @@ from .thermal import HeatModel, Sun
 
 
 def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
-        prescribed_motion: Callable | None = None, picture_times: Sequence[float] = (),
+        prescribed_motion: Callable | None = None, release_at: float | None = None,
+        picture_times: Sequence[float] = (),
         extra: Callable[[dict[str, np.ndarray]], dict] | None = None) -> Run:
     """Build and run one satellite scene; ``prescribed_motion(t)``: the hub's (position,
-    Cardan angles) (Sec. 7.1.3), None: free-floating; ``extra``: the caller's summary
+    Cardan angles) (Sec. 7.1.3), None: free-floating; ``release_at``: the time after which
+    the hub turns freely about y_c (``spacecraft.satellite``); ``extra``: the caller's summary
     entries from the probe history (runner.run_scene). The summary also holds the largest
     clamp residual max |Phi| (Eqs. 49-52) of the run."""
     comm = MPI.COMM_WORLD
@@ -33,7 +35,7 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                      coupling=args.coupling)
     sat = satellite(comm, options.plate_material(args), heat, args.length, args.width,
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
-                    hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
+                    release_at=release_at, hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
                     shadowing=args.shadow == "on")
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))
@@ -59,7 +61,7 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                   "nx": args.nx, "ny": args.ny, "rho_inf": args.rho_inf,
                   "heat_variant": args.heat_variant, "theta": args.theta,
                   "shadow": args.shadow, "sun_rise_s": args.sun_rise, "coupling": args.coupling,
-                  "hub_mass": args.hub_mass,
+                  "hub_mass": args.hub_mass, "hub_released_at": release_at,
                   "hub_inertia": list(args.hub_inertia),
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,
                   "sun_direction": sun.direction})

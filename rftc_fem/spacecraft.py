@@ -115,13 +115,15 @@ class Satellite:
 
 def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: float = 8.0,
               width: float = 1.0, nx: int = 16, ny: int = 2, *, rho_inf: float = 0.6,
-              prescribed_motion=None, hub_mass: float = 2000.0,
-              hub_inertia=(200.0, 200.0, 200.0), shadowing: bool = False,
-              prefix: str = "rftc_") -> Satellite:
+              prescribed_motion=None, release_at: float | None = None,
+              hub_mass: float = 2000.0, hub_inertia=(200.0, 200.0, 200.0),
+              shadowing: bool = False, prefix: str = "rftc_") -> Satellite:
     """Table 1 satellite with the array's ``heat`` model (rftc | rfct | rfc).
 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
-    (Sec. 7.1.3); otherwise the hub floats freely. ``shadowing``: the hub (a 2 m cube) casts
+    (Sec. 7.1.3); otherwise the hub floats freely. ``release_at``: after that time the hub's
+    Cardan angle about y_c is free (the applied angular velocity released, Sec. 7.1.3),
+    its other coordinates still held. ``shadowing``: the hub (a 2 m cube) casts
     its shadow on the array (c_s of Eq. 36, rftc_fem/shadow.py), updated after each accepted
     step; with the sun's in-plane component toward the hub it covers the root region. The
     sun rises as ``heat.sun_rise`` says (``thermal.ThermalPlate``). Probes: P at the array's
@@ -133,7 +135,8 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     plate, hub = parts.plate, parts.hub
     if prescribed_motion is not None:
         for k in range(6):
-            hub.prescribe(k, lambda t, k=k: float(np.concatenate(prescribed_motion(t))[k]))
+            hub.prescribe(k, lambda t, k=k: float(np.concatenate(prescribed_motion(t))[k]),
+                          until=release_at if k == 4 else None)
     scene = Model(AlphaParameters(rho_inf))
     array = scene.plate(plate)
     scene.body(parts.hub_term)

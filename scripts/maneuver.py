@@ -6,7 +6,10 @@
 # t_b = 200 s. The hub's coordinates are prescribed (Cardan angles (0, beta(t), 0) with
 # beta = int omega_y dt in closed form): the array follows through the clamp's multipliers,
 # undergoing large overall motion while the sunlight s = [sin a0, 0, -cos a0] sweeps over
-# both of its faces (both absorb alpha_m = 0.79 and emit zeta = 0.7).
+# both of its faces (both absorb alpha_m = 0.79 and emit zeta = 0.7). After t_b the applied
+# angular velocity is released, as in the paper: the hub turns freely about y_c, driven by
+# the array's vibration through the clamp, and is still held in x_c, y_c, z_c, omega_x,
+# omega_z (`--after-t-b hold` keeps it at rest instead).
 #
 # `--model rftc|rfct|rfc` compares the complete coupling (incidence from the deformed,
 # rotating normal), constant incidence and no thermal effects (Figs. 18-19).
@@ -57,6 +60,9 @@ def from_command_line() -> dict:
     p.add_argument("--omega-s", type=cli.finite, default=np.pi / 50.0, help="omega_s (rad/s)")
     p.add_argument("--t-s", type=cli.positive, default=None,
                    help="ramp time t_s of Eq. (54) (s; default t_b/8)")
+    p.add_argument("--after-t-b", choices=("release", "hold"), default="release",
+                   help="after t_b the hub turns freely about y_c (release, the paper's) or "
+                        "stays at rest (hold)")
 
     def ramps_fit(a) -> None:
         if a.t_s is not None and not 2 * a.t_s <= a.t_b:
@@ -72,13 +78,18 @@ def from_command_line() -> dict:
         return np.zeros(3), np.array([0.0, maneuver_angle(t, t_b, t_s, omega_s=w_s), 0.0])
 
     def omega_error(d: dict[str, np.ndarray]) -> dict:
-        ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"]])
-        return {"omega_y_max_error": float(np.abs(d["hub.wy"] - ref)[1:].max(initial=0.0))}
+        """|omega_y - Eq. (54)| while the rotation is prescribed."""
+        held = d["t"] <= t_b if args.after_t_b == "release" else np.ones(len(d["t"]), bool)
+        ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"][held]])
+        err = np.abs(d["hub.wy"][held] - ref)[1:]
+        return {"omega_y_max_error": float(err.max(initial=0.0))}
 
     out = Path(args.out)
     th = ["P.T1"] if args.model != "rfc" else []
-    run = satellite_scene.run(args, out, "maneuver", prescribed_motion=motion, plots=[
-        Plot("omega_y.png", ["hub.wy"], "Prescribed omega_y (Fig. 16)", ["omega_y (rad/s)"]),
+    run = satellite_scene.run(args, out, "maneuver", prescribed_motion=motion,
+                              release_at=t_b if args.after_t_b == "release" else None, plots=[
+        Plot("omega_y.png", ["hub.wy"], "omega_y, prescribed to t_b (Fig. 16)",
+             ["omega_y (rad/s)"]),
         Plot("deflection_temperature.png", ["P.w", *th],
              f"Maneuver, {args.model.upper()} (Fig. 18)", ["w at P (m)", *["T1 (K/m)"] * len(th)])],
         picture_times=[t_b * k / 8 for k in range(1, 9)] if args.pictures is None

@@ -135,3 +135,55 @@ def test_energy_bounded_after_pulse(free_floating):
 def test_constraint_residual_along_the_run(free_floating):
     _, hist, _ = free_floating
     assert max(h[4] for h in hist) < 1e-8
+
+
+def _released_spin(dt: float):
+    """Hub + 8 m array spun up about y_c by a prescribed Eq. (54) ramp (0.2 rad/s over
+    1 s), released at 1.5 s, to 3 s; rho_inf = 1. Returns (t, L_y of hub + array, the angle's
+    distance from the prescribed path, the released angle's error weight, the run's status)."""
+    from forms.heat import ThermalMaterial
+    from rftc_fem.spacecraft import maneuver_angle, satellite
+    from rftc_fem.thermal import HeatModel, Sun
+
+    def motion(t):
+        return np.zeros(3), np.array([0.0, maneuver_angle(t, 100.0, 1.0, 0.2), 0.0])
+
+    heat = HeatModel("rfc", ThermalMaterial(1.5, 921.0, 0.79, 0.79, 0.7, 0.7, 273.0), Sun(0.0))
+    sat = satellite(MPI.COMM_WORLD, TABLE1, heat, 8.0, 1.0, 8, 1, rho_inf=1.0,
+                    prescribed_motion=motion, release_at=1.5)
+    hub, plate = sat.parts.hub, sat.parts.plate
+    ang = [compat.form(f) for f in plate.momentum_forms(sat.alpha.v_function)[1]]
+    hist = []
+
+    def after(t):
+        L = np.array([compat.assemble_scalar(f) for f in ang]) + hub.angular_momentum()
+        hist.append((t, L[1], hub.q[4] - motion(t)[1][1], hub.alpha.weights[4]))
+
+    sat.simulation.after_step.append(after)
+    status = sat.simulation.run(0.0, 3.0, dt).status
+    return (*(np.array(c) for c in zip(*hist)), status)
+
+
+def test_released_rotation_conserves_angular_momentum():
+    """Sec. 7.1.3's release: after the release time the hub turns freely about y_c while
+    x_c, omega_x, omega_z stay held; none of the held coordinates' reactions has a moment
+    about y_c through the hub's centre, so L_y of hub + array is conserved from then on, to
+    the scheme's O(dt^2) (as in test_angular_momentum_conserved), while the prescription
+    changed it before. The release step itself changes L_y by O(dt): the scheme's
+    acceleration history still holds the prescribed one, so the last held reaction acts for
+    about half a step (h (1 - gamma) of it). The released angle leaves the prescribed path,
+    and its local-error weight (0 while held) becomes the scene's arm, the distance to the
+    array's far corner (9 m along x, 0.5 m across)."""
+    runs = {dt: _released_spin(dt) for dt in (0.025, 0.0125)}
+    drift, jump = {}, {}
+    for dt, (t, Ly, off_path, weight, status) in runs.items():
+        assert status == "completed"
+        held, free = t <= 1.5 + 1e-9, t > 1.5 + 1e-9
+        assert np.abs(off_path[held]).max() < 1e-12 and np.abs(off_path[free]).max() > 1e-4
+        assert np.all(weight[held] == 0.0) and np.allclose(weight[free], np.hypot(9.0, 0.5))
+        spun = Ly[held][-1]
+        assert spun > 10.0 and np.ptp(Ly[held]) > 0.5 * spun
+        drift[dt] = np.abs(Ly[free] - Ly[free][0]).max() / spun
+        jump[dt] = abs(Ly[free][0] - spun) / spun
+    assert drift[0.025] < 1e-4 and 3.0 < drift[0.025] / drift[0.0125] < 5.0
+    assert jump[0.025] < 1e-2 and 1.6 < jump[0.025] / jump[0.0125] < 2.5

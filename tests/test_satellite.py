@@ -60,6 +60,27 @@ def test_maneuver_follows_prescribed_rate(tmp_path):
         assert (tmp_path / png).stat().st_size > 1000
 
 
+def test_maneuver_releases_the_hub_after_t_b(tmp_path):
+    """--after-t-b release (the paper's, the default) against hold: the same run up to t_b
+    (quick: 16 s); after it the released hub turns with the array's vibration, the held one
+    stays at rest, and the rate is checked against Eq. (54) only while it is prescribed."""
+    runs = {}
+    for mode in ("release", "hold"):
+        run_script("maneuver", "--quick", "--no-progress", "--t-end", "20", "--after-t-b", mode,
+                   "--out", str(tmp_path / mode))
+        runs[mode] = np.genfromtxt(tmp_path / mode / "probes.csv", delimiter=",", names=True,
+                                   deletechars="")
+        s = json.loads((tmp_path / mode / "summary.json").read_text())
+        assert s["status"] == "completed" and s["omega_y_max_error"] < 1e-3 * np.pi / 50
+    r, h = runs["release"], runs["hold"]
+    before, after = r["t"] <= 16.0 + 1e-9, r["t"] > 16.0 + 1e-9
+    assert np.abs(r["hub.wy"][before] - h["hub.wy"][before]).max() == 0.0
+    assert np.abs(r["P.w"][before] - h["P.w"][before]).max() == 0.0
+    # held at rest: the generalized-alpha rate of a prescribed coordinate, O(dt^2) as above
+    assert np.abs(h["hub.wy"][after]).max() < 1e-3 * np.pi / 50
+    assert np.abs(r["hub.wy"][after]).max() > 0.1 * np.pi / 50
+
+
 @pytest.mark.mpi
 def test_satellite_serial_and_two_ranks_agree(tmp_path):
     args = ["--quick", "--no-progress"]
