@@ -99,6 +99,17 @@ poisson_ratio = Number(low=-1.0, high=0.5, low_open=True, high_open=True)
 count = Number(int, low=1)
 
 
+def mesh_size(text: str) -> tuple[int, int]:
+    """``type=`` for a mesh NXxNY (cells along x and y), e.g. 16x2."""
+    try:
+        nx, ny = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NXxNY like 16x2, got {text!r}") from None
+    if nx < 1 or ny < 1:
+        raise argparse.ArgumentTypeError(f"a mesh needs at least 1 x 1 cells, got {text!r}")
+    return nx, ny
+
+
 class Parser(argparse.ArgumentParser):
     """ArgumentParser whose errors are one line (:class:`UsageError`), not usage + exit."""
 

@@ -15,7 +15,7 @@ h_new = h * min(1.5, max(0.2, 0.8 E^(-1/3))), never beyond the requested dt; an 
 step whose factor lies in ``KEEP`` keeps its size (0.26 < E <= 0.70), so that Newton can
 keep its Jacobian, whose inertia part scales with 1/h^2 (rftc_fem/newton.py). An adaptive
 run starts at dt / 64 (the temperatures' estimate needs two past states; the growth of at
-most 1.5 a step then reaches dt in ten steps). The multipliers are algebraic unknowns and
+most 1.5 a step then reaches dt in 11 steps). The multipliers are algebraic unknowns and
 have no estimate of their own (as index-3 DAE codes leave them out of the error test):
 their effect, the reactions, moves the bodies and plates they join, and that is estimated.
 

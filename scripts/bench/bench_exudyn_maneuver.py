@@ -174,13 +174,14 @@ def main() -> None:
                    run_directory=False)
     p.add_argument("--t-end", type=cli.positive, default=50.0,
                    help="end of the compared window (s; the ramp ends at 25 s)")
-    p.add_argument("--meshes", nargs="+", default=["8x1", "16x2"], metavar="NXxNY",
+    p.add_argument("--meshes", type=cli.mesh_size, nargs="+", default=[(8, 1), (16, 2)],
+                   metavar="NXxNY",
                    help="meshes of both codes")
     p.add_argument("--dts", type=cli.positive, nargs="+", default=[0.2, 0.1, 0.05],
                    help="time steps (s) of both codes")
     p.add_argument("--exudyn-atol", type=cli.positive, default=1e-10,
                    help="Exudyn's Newton: tolerance of the increment (m; module header)")
-    args = cli.parse(p, quick=dict(t_end=10.0, meshes=["8x1"], dts=[0.2, 0.1]))
+    args = cli.parse(p, quick=dict(t_end=10.0, meshes=[(8, 1)], dts=[0.2, 0.1]))
     if MPI.COMM_WORLD.size > 1:
         sys.exit("bench_exudyn_maneuver.py compares serial runs: start it without mpirun")
     try:
@@ -188,10 +189,7 @@ def main() -> None:
     except ImportError:
         sys.exit("bench_exudyn_maneuver.py needs the Python package 'exudyn' "
                  "(pip install -e .[bench])")
-    try:
-        meshes = [tuple(int(v) for v in m.lower().split("x")) for m in args.meshes]
-    except ValueError:
-        raise cli.UsageError(f"argument --meshes: NXxNY like 16x2, got {args.meshes}")
+    meshes = args.meshes
     out = Path(args.out)
     print(f"exudyn {exudyn.__version__}", flush=True)
     ours(out, 2, 1, 0.2, 0.4)                 # warm-up: our kernels compiled

@@ -108,17 +108,6 @@ def bench(scene: str, out: Path, t_end: float, dts: list[float], tols: list[floa
     return rows
 
 
-def mesh_size(text: str) -> tuple[int, int]:
-    """NXxNY, e.g. 4x2."""
-    try:
-        nx, ny = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise ValueError(f"a mesh is NXxNY, e.g. 4x2, got {text!r}") from None
-    if nx < 1 or ny < 1:
-        raise ValueError(f"a mesh needs at least 1 x 1 cells, got {text!r}")
-    return nx, ny
-
-
 def plot(rows: list[dict], scene: str, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -151,11 +140,11 @@ def main() -> None:
     p.add_argument("--tols", type=cli.positive, nargs="+", default=[1e-3, 1e-4, 1e-5])
     p.add_argument("--rho-infs", type=cli.unit_interval, nargs="+", default=[0.6, 0.9, 0.0])
     p.add_argument("--ref-factor", type=cli.positive, default=4.0)
-    p.add_argument("--meshes", type=mesh_size, nargs="+", default=None, metavar="NXxNY",
+    p.add_argument("--meshes", type=cli.mesh_size, nargs="+", default=None, metavar="NXxNY",
                    help="meshes (default: the scene's)")
     p.add_argument("--error-until", type=cli.positive, default=None, metavar="T",
                    help="measure the errors over t <= T s only (default: the whole run)")
-    p.add_argument("--ref-mesh", type=mesh_size, default=None, metavar="NXxNY",
+    p.add_argument("--ref-mesh", type=cli.mesh_size, default=None, metavar="NXxNY",
                    help="the reference's mesh (default: the scene's, twice the finest)")
     args = cli.parse(p, quick=dict(t_end=4.0, dts=[0.2, 0.1], tols=[1e-3], rho_infs=[0.6, 0.9]))
     if MPI.COMM_WORLD.size > 1:
