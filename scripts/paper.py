@@ -18,8 +18,9 @@
 # communicator is split into N groups of one rank, and each rank runs its share of the runs
 # (assigned longest first to the least loaded rank by each run's expected cost, the same
 # assignment on every rank, no messages), then rank 0 draws the figures and checks the
-# claims. A run is reused when its command, the library's and its script's code and the
-# DOLFINx version are unchanged (`OUT/runs/NAME/paper_key.txt`) and it completed.
+# claims. A run is reused when its command, the library's and its script's code (their syntax
+# trees: an edit of comments or docstrings alone does not count) and the DOLFINx version are
+# unchanged (`OUT/runs/NAME/paper_key.txt`) and it completed.
 #
 # Claims are rows: the paper's words, where it says them, the quantity that tests it, computed
 # from the probe histories (rftc_fem/analysis.py: growth rates with their fit error, cycle
@@ -28,6 +29,7 @@
 # its ABAQUS curves).
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
@@ -48,9 +50,11 @@ from rftc_fem import cli
 from rftc_fem.analysis import Measure, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
 from rftc_fem.io import read_probes
+from rftc_fem.rigid import CardanFrame
 from rftc_fem.script_runs import child_env
 from rftc_fem.spacecraft import maneuver_angle
 from rftc_fem.tables import TABLE1
+from rftc_fem.thermal import Sun
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -392,12 +396,16 @@ RUNS["s713_rftc_sun_rise"] = Run("maneuver", ("--model", "rftc", "--sun-rise", "
 RUNS["s711_rftc_literal"] = Run("satellite_array", ("--model", "rftc", "--heat-variant",
                                                     "literal", *T711), cost=6)
 # the attitude the maneuver ends in: the hub has turned by theta(t_b) of Eq. (54) about y, so
-# the sun falls on the array at |theta(t_b) + alpha_0| from its normal (mod 180 deg); the free
-# satellite of Sec. 7.1.1 at that incidence (claim 7.1.3-d)
-ALPHA_RELEASE = float(np.degrees(np.arccos(abs(np.cos(
-    maneuver_angle(200.0) + np.radians(TABLE1["solar_angle_deg"]))))))
+# the rays s = [sin a0, 0, -cos a0] reach the array as A(theta_b)^T s in its own frame: their
+# incidence on its upper face and the direction of their in-plane component (Sun.azimuth);
+# the free satellite of Sec. 7.1.1 under that sun (claim 7.1.3-d)
+_s_body = CardanFrame("xyz").matrix(np.array([0.0, maneuver_angle(200.0), 0.0])).T @ \
+    Sun(1.0, np.radians(TABLE1["solar_angle_deg"])).direction
+ALPHA_RELEASE = float(np.degrees(np.arccos(-_s_body[2])))
+AZIMUTH_RELEASE = float(np.degrees(np.arctan2(_s_body[1], _s_body[0]))) % 360.0
 RUNS["s713_release_attitude"] = Run("satellite_array", (
-    "--model", "rftc", "--solar-angle", f"{ALPHA_RELEASE:.6g}", *T711), cost=6)
+    "--model", "rftc", "--solar-angle", f"{ALPHA_RELEASE:.6g}",
+    "--sun-azimuth", f"{AZIMUTH_RELEASE:.6g}", *T711), cost=6)
 FIGURES.append(Figure("fig16_omega", "Fig. 16: prescribed omega_y (Eq. 54)", (
     ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
 FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
@@ -483,13 +491,15 @@ CLAIMS.append(Claim(
 def _after_release(h: "Histories") -> Outcome:
     _, t_b = _maneuver_times()
     g = h.growth("s713_rftc", "P.w", t_b + 5.0)
-    measure = f"growth of the w_P amplitude after t_b: {g} 1/s"
+    measure = f"growth of the w_P amplitude after t_b, the hub released: {g} 1/s"
     if "s713_release_attitude" in h and "s711_rftc" in h:
         at = h.growth("s713_release_attitude", "P.w", 5.0)
         ref = h.growth("s711_rftc", "P.w", 5.0)
-        measure += (f"; the free satellite at the incidence of the final attitude, "
-                    f"{ALPHA_RELEASE:.3g} deg: {at} 1/s (at {TABLE1['solar_angle_deg']:g} deg: "
-                    f"{ref} 1/s)")
+        measure += (f"; the free satellite under the sun of the final attitude (incidence "
+                    f"{ALPHA_RELEASE:.3g} deg, in-plane rays from the tip toward the root, "
+                    f"azimuth {AZIMUTH_RELEASE:.3g} deg): {at} 1/s; under the initial sun "
+                    f"({TABLE1['solar_angle_deg']:g} deg, from the root toward the tip): "
+                    f"{ref} 1/s")
     return Outcome(measure, verdict(g.exceeds(0.0)))
 
 
@@ -498,13 +508,12 @@ CLAIMS.append(Claim(
     "velocity, the amplitude of vibration obtained by the RFTC model keeps increasing slowly",
     "growth rate of the w_P cycle amplitudes after t_b + 5 s (> 2 errors above 0)",
     _after_release,
-    reason="the maneuver ends with the hub turned by 3.5 pi (Eq. 54), the sun 25 deg off the "
-           "array's normal instead of 65 deg; the free satellite at that incidence (run "
-           "s713_release_attitude, in the measure) still grows, more slowly, so the new "
-           "incidence alone does not make the vibration decay. What differs besides: the "
-           "hub's motion stays prescribed after t_b (omega_y = 0, a clamped array), while "
-           "the free satellite's hub takes part in the motion; a hub released at t_b is not "
-           "modelled, so the cause is not settled"))
+    reason="the maneuver ends with the hub turned by 3.5 pi (Eq. 54), so the sun that shone "
+           "65 deg off the array's normal from the root's side now shines 25 deg off it from "
+           "the tip's side: the free satellite under that sun (run s713_release_attitude, in the "
+           "measure) decays at about the rate of the released maneuver, while under the "
+           "initial sun it grows. The decay after t_b is therefore that of the final "
+           "attitude, with the hub released as the paper has it"))
 
 
 def _band_std(h: "Histories", run: str, start: float, duration: float,
@@ -986,17 +995,31 @@ CLAIMS.append(Claim(
 def _drive_amplitude(h: "Histories") -> Outcome:
     ends = {"fast": 60.0, "basic": 120.0, "slow": 180.0}
     amps, when, T1 = {}, {}, {}
+
+    def after_stop(k: str, t3: float):
+        return lambda r: peak(*window(*h.xy(r, "P.vx"), t3, None))
+
     for k, t3 in ends.items():
         t, vx = window(*h.xy(f"s72_{k}", "P.vx"), t3, None)
-        amps[k] = peak(t, vx)
+        amps[k] = after_stop(k, t3)(f"s72_{k}")
         when[k] = float(t[np.argmax(np.abs(vx))] - t3) if len(t) else float("nan")
         T1[k] = float(np.interp(t3, *h.xy(f"s72_{k}", "P.T1")))
+    # the basic drive's error from its twins (AFTER_DRIVE_ERROR); the fast and slow drives
+    # have none, and carry the basic drive's relative error
+    basic = h.over("s72_basic", AFTER_DRIVE_72, after_stop("basic", ends["basic"]))
+    rel = basic.error / basic.value if basic.value > 0 else float("nan")
+    amps = {k: Measure(v.value, basic.error if k == "basic" else rel * v.value)
+            for k, v in amps.items()}
     cold = peak(*window(*h.xy("s72_no_thermal", "P.vx"), ends["basic"], None))
-    ok = amps["slow"].value > amps["basic"].value > amps["fast"].value
+    a = amps
+    ok = a["slow"].value - 2 * a["slow"].error > a["basic"].value + 2 * a["basic"].error and \
+        a["basic"].value - 2 * a["basic"].error > a["fast"].value + 2 * a["fast"].error
     return Outcome("max|v_x at P| after the drive stops: " + ", ".join(
-        f"{k} {v}" for k, v in amps.items()) + f" m/s (basic without heat {cold}), reached "
-        + ", ".join(f"{when[k]:.2g}" for k in ends) + " s after the stop; T1_P at the stop "
-        + ", ".join(f"{T1[k]:.4g}" for k in ends) + " K/m", verdict(ok))
+        f"{k} {v}" for k, v in amps.items()) + f" m/s ({AFTER_DRIVE_ERROR} of the basic "
+        f"drive, its relative error {rel:.2g} carried to the others; basic without heat "
+        f"{cold}), reached " + ", ".join(f"{when[k]:.2g}" for k in ends) + " s after the "
+        "stop; T1_P at the stop " + ", ".join(f"{T1[k]:.4g}" for k in ends) + " K/m",
+        verdict(ok))
 
 
 CLAIMS.append(Claim(
@@ -1029,8 +1052,21 @@ def code_key(run: Run, quick: bool) -> str:
         files += sorted((ROOT / pkg).glob("*.py"))
     for f in files:
         h.update(f.name.encode())
-        h.update(f.read_bytes())
+        h.update(source_code(f) if f.suffix == ".py" else f.read_bytes())
     return h.hexdigest()
+
+
+def source_code(path: Path) -> bytes:
+    """What a module computes: its syntax tree without comments, docstrings and line
+    numbers, so that an edit of the documentation alone leaves the runs current."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) \
+                and body and isinstance(body[0], ast.Expr) \
+                and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
 
 
 def command(run: Run, out: Path, quick: bool) -> list[str]:

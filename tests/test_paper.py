@@ -68,3 +68,22 @@ def test_report_only_names_runs_made_by_other_code(paper, tmp_path, monkeypatch)
     steps = json.loads((tmp_path / "runs" / "v" / "summary.json").read_text()).get("steps", "")
     row = [line for line in text.splitlines() if line.startswith("| v |")]
     assert len(row) == 1 and f"| {steps} |" in row[0]
+
+
+def test_source_code_ignores_documentation_not_code(paper, tmp_path):
+    """The run key's view of a module: docstrings, comments and blank lines do not count,
+    any change of what it computes does."""
+    base = 'def f(x):\n    return 2 * x\n'
+    variants = {
+        "documented": '"""Module."""\n# a comment\n\ndef f(x):\n    """Twice x."""\n'
+                      '    return 2 * x  # doubled\n',
+        "changed": 'def f(x):\n    return 3 * x\n',
+        "string kept": 'def f(x):\n    "not a docstring" + ""\n    return 2 * x\n',
+    }
+    key = {}
+    for name, text in {"base": base, **variants}.items():
+        path = tmp_path / f"{name.replace(' ', '_')}.py"
+        path.write_text(text)
+        key[name] = paper.source_code(path)
+    assert key["documented"] == key["base"]
+    assert key["changed"] != key["base"] and key["string kept"] != key["base"]
