@@ -26,7 +26,9 @@
 # reduced integration (`useReducedOrderIntegration=1`; its full 5x5 Gauss integration is a
 # separate static series), its sparse LU (EigenSparse), one thread, modified Newton (its
 # default) in (b1) and full Newton in (b2), where its modified Newton diverges. Ours: PETSc
-# SNES Newton with MUMPS LU (defaults of rftc_fem.newton), 4x4 Gauss points.
+# SNES Newton with MUMPS LU, 4x4 Gauss points, in the time integration the modified Newton
+# of the Sec. 6 plates (the Jacobian kept across steps while it converges,
+# rftc_fem/newton.py; `-rftc_jacobian_reuse no` on the command line: full Newton).
 #
 # Timing (serial, `time.perf_counter`): `solve_s` is the static solve, or the time
 # integration including the initial accelerations. Model building is `setup_s` (ours: mesh,
@@ -244,7 +246,8 @@ def ours_dynamic(nx: int, ny: int, alpha: float, spp: int, periods: float, rho_i
     t0 = time.perf_counter()
     c.alpha.set_initial(acceleration=c.plate.initial_acceleration(c.bcs))
     c.alpha.predictor = check_predictor(predictor)    # -rftc_predictor still wins
-    sim = Simulation(c.dynamic, [c.alpha], after_step=record)
+    sim = Simulation(c.dynamic, [c.alpha], after_step=record,
+                     newton_options={"jacobian_reuse": "yes"})
     st = sim.run(0.0, periods * T1, T1 / spp)
     solve = time.perf_counter() - t0
     return dict(code="ours", nx=nx, ny=ny, spp=spp, dofs=c.dynamic.size, t=np.array(ts),
