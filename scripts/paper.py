@@ -406,7 +406,7 @@ AZIMUTH_RELEASE = float(np.degrees(np.arctan2(_s_body[1], _s_body[0]))) % 360.0
 RUNS["s713_release_attitude"] = Run("satellite_array", (
     "--model", "rftc", "--solar-angle", f"{ALPHA_RELEASE:.6g}",
     "--sun-azimuth", f"{AZIMUTH_RELEASE:.6g}", *T711), cost=6)
-FIGURES.append(Figure("fig16_omega", "Fig. 16: prescribed omega_y (Eq. 54)", (
+FIGURES.append(Figure("fig16_omega", "Fig. 16: omega_y, prescribed by Eq. (54) to t_b, then free", (
     ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
 FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
     ("w at P (m)", (Curve("s713_rftc", "P.w", "RFTC"), Curve("s713_rfct", "P.w", "RFCT", "--"),
