@@ -358,16 +358,50 @@ CLAIMS.append(Claim(
     "the deflection increases", "|mean w_P| over whole cycles (5 s to the end) at alpha_0 = "
     "45, 65, 80 deg: decreasing in alpha_0, each step beyond 2 errors",
     _sweep("solar-angle", "mean", "decreasing")))
+# ... and the same array clamped to a hub held at rest (the maneuver's scene without its
+# rotation), at the largest growth's angle and near grazing: what the free hub adds
+HELD_ANGLES = ("65", "85")
+for _a in HELD_ANGLES:
+    RUNS[f"s712_held_{_a}"] = Run("maneuver", ("--model", "rftc", "--omega-s", "0",
+                                               "--solar-angle", _a, *T711),
+                                  ("--omega-s", "0", "--solar-angle", _a), cost=8)
+
+
+def _trend_and_held_hub(h: "Histories") -> Outcome:
+    """7.1.2-b's trend, with the P.w growth near grazing relative to 65 deg for the free
+    satellite and for the array on a hub held at rest."""
+    out = _sweep("solar-angle", "growth", "increasing", TREND_ANGLES)(h)
+    lo, hi = HELD_ANGLES
+    free = [h.growth(r, "P.w", 5.0) for r in (sweep_run("solar-angle", lo),
+                                               sweep_run("solar-angle", hi))]
+    held = [h.growth(f"s712_held_{a}", "P.w", 5.0) for a in HELD_ANGLES]
+
+    def ratio(ms):
+        return ms[1].value / ms[0].value if ms[0].value != 0 else float("nan")
+
+    return Outcome(f"{out.measure}; growth of the P.w amplitude at {lo} / {hi} deg: free "
+                   f"satellite {free[0]} / {free[1]} 1/s (ratio {ratio(free):.2g}), hub held "
+                   f"at rest {held[0]} / {held[1]} 1/s (ratio {ratio(held):.2g}); "
+                   f"sin {hi} / sin {lo} = "
+                   f"{np.sin(np.radians(float(hi))) / np.sin(np.radians(float(lo))):.2g}",
+                   out.verdict)
+
+
 CLAIMS.append(Claim(
     "7.1.2-b", "Sec. 7.1.2, Fig. 15a", "with the decrease of the solar angle, the thermally "
     "induced vibration also decreases", "growth rate of the omega_y cycle amplitudes at "
     f"alpha_0 = {', '.join(TREND_ANGLES)} deg (Fig. 15's three and more toward grazing "
     "incidence): increasing in alpha_0, each step beyond 2 errors",
-    _sweep("solar-angle", "growth", "increasing", TREND_ANGLES),
+    _trend_and_held_hub,
     reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): the growth "
            "rate rises from 45 deg to its largest value (the measure) and falls from there "
-           "toward grazing incidence, so the paper's trend holds only below that angle. Why "
-           "it falls is not yet investigated"))
+           "toward grazing incidence, so the paper's trend holds only below that angle. Most "
+           "of the fall comes from the free hub: on a hub held at rest (runs s712_held_65, "
+           "s712_held_85) the growth at 85 deg keeps most of its value at 65 deg, while the "
+           "free satellite's falls to a fraction of it (the ratios in the measure). The feedback of the "
+           "rays on a tilted face scales as sin alpha_0 (docs/thermal.md, 'Sun tilt'), which "
+           "predicts a slight rise. Why the hub's part in the vibration weakens the growth "
+           "toward grazing, and what is left of the fall on the held hub, are not settled"))
 CLAIMS.append(Claim(
     "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
     "coefficient k/(rho c)), the thermally induced vibration also weakens",
@@ -1264,7 +1298,7 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
         timing = (f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
                   f"{made}.")
     else:
-        stale = sum(not r["current"] for r in records)
+        stale = sum(not r.get("current", True) for r in records)  # made here: current
         last = base / "paper.md"        # the last whole pipeline's time, kept over a redraw
         kept = re.search(r"Wall time of the whole pipeline: [^)]*\)\.",
                          last.read_text() if last.is_file() else "")

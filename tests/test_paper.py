@@ -70,6 +70,20 @@ def test_report_only_names_runs_made_by_other_code(paper, tmp_path, monkeypatch)
     assert len(row) == 1 and f"| {steps} |" in row[0]
 
 
+@pytest.mark.serial
+def test_partial_pipeline_reports_itself_and_keeps_the_whole_time(paper, tmp_path,
+                                                                  monkeypatch):
+    """--only: the runs made in this call, the last whole pipeline's wall time kept."""
+    run = paper.Run("checks/verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
+    monkeypatch.setitem(paper.RUNS, "v", run)
+    made = paper.execute("v", run, tmp_path, quick=False)
+    (tmp_path / "paper.md").write_text("Wall time of the whole pipeline: 99 s on 2 cores "
+                                       "(1 runs made, 0 reused). Verdicts: .")
+    text = paper.report(tmp_path, [made], [], {}, 5.0, quick=False, partial=True)
+    assert "Wall time of the whole pipeline: 99 s on 2 cores (1 runs made, 0 reused)." in text
+    assert "A partial pipeline (`--only`): 5 s (1 runs made, 0 reused)." in text
+
+
 def test_source_code_ignores_documentation_not_code(paper, tmp_path):
     """The run key's view of a module: docstrings, comments and blank lines do not count,
     any change of what it computes does."""
