@@ -35,7 +35,8 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                      coupling=args.coupling)
     sat = satellite(comm, options.plate_material(args), heat, args.length, args.width,
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
-                    release_at=release_at, hub_mass=args.hub_mass, hub_inertia=tuple(args.hub_inertia),
+                    release_at=release_at, hub_mass=args.hub_mass,
+                    hub_inertia=tuple(args.hub_inertia),
                     shadowing=args.shadow == "on")
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))

@@ -398,8 +398,8 @@ CLAIMS.append(Claim(
            "toward grazing incidence, so the paper's trend holds only below that angle. Most "
            "of the fall comes from the free hub: on a hub held at rest (runs s712_held_65, "
            "s712_held_85) the growth at 85 deg keeps most of its value at 65 deg, while the "
-           "free satellite's falls to a fraction of it (the ratios in the measure). The feedback of the "
-           "rays on a tilted face scales as sin alpha_0 (docs/thermal.md, 'Sun tilt'), which "
+           "free satellite's falls to a fraction of it (the ratios in the measure). The "
+           "feedback of the rays on a tilted face scales as sin alpha_0 (docs/thermal.md, 'Sun tilt'), which "
            "predicts a slight rise. Why the hub's part in the vibration weakens the growth "
            "toward grazing, and what is left of the fall on the held hub, are not settled"))
 CLAIMS.append(Claim(
@@ -440,7 +440,8 @@ AZIMUTH_RELEASE = float(np.degrees(np.arctan2(_s_body[1], _s_body[0]))) % 360.0
 RUNS["s713_release_attitude"] = Run("satellite_array", (
     "--model", "rftc", "--solar-angle", f"{ALPHA_RELEASE:.6g}",
     "--sun-azimuth", f"{AZIMUTH_RELEASE:.6g}", *T711), cost=6)
-FIGURES.append(Figure("fig16_omega", "Fig. 16: omega_y, prescribed by Eq. (54) to t_b, then free", (
+FIGURES.append(Figure("fig16_omega",
+                      "Fig. 16: omega_y, prescribed by Eq. (54) to t_b, then free", (
     ("omega_y (rad/s)", (Curve("s713_rftc", "hub.wy", "hub"),)),)))
 FIGURES.append(Figure("fig18_maneuver", "Fig. 18: w and T1 at P, RFTC / RFCT / RFC", (
     ("w at P (m)", (Curve("s713_rftc", "P.w", "RFTC"), Curve("s713_rfct", "P.w", "RFCT", "--"),
@@ -1028,26 +1029,21 @@ CLAIMS.append(Claim(
 
 def _drive_amplitude(h: "Histories") -> Outcome:
     ends = {"fast": 60.0, "basic": 120.0, "slow": 180.0}
-    amps, when, T1 = {}, {}, {}
-
-    def after_stop(k: str, t3: float):
-        return lambda r: peak(*window(*h.xy(r, "P.vx"), t3, None))
-
+    peaks, when, T1 = {}, {}, {}
     for k, t3 in ends.items():
         t, vx = window(*h.xy(f"s72_{k}", "P.vx"), t3, None)
-        amps[k] = after_stop(k, t3)(f"s72_{k}")
+        peaks[k] = peak(t, vx).value
         when[k] = float(t[np.argmax(np.abs(vx))] - t3) if len(t) else float("nan")
         T1[k] = float(np.interp(t3, *h.xy(f"s72_{k}", "P.T1")))
     # the basic drive's error from its twins (AFTER_DRIVE_ERROR); the fast and slow drives
     # have none, and carry the basic drive's relative error
-    basic = h.over("s72_basic", AFTER_DRIVE_72, after_stop("basic", ends["basic"]))
+    basic = h.over("s72_basic", AFTER_DRIVE_72,
+                   lambda r: peak(*window(*h.xy(r, "P.vx"), ends["basic"], None)))
     rel = basic.error / basic.value if basic.value > 0 else float("nan")
-    amps = {k: Measure(v.value, basic.error if k == "basic" else rel * v.value)
-            for k, v in amps.items()}
+    amps = {k: Measure(v, rel * v) for k, v in peaks.items()}
     cold = peak(*window(*h.xy("s72_no_thermal", "P.vx"), ends["basic"], None))
-    a = amps
-    ok = a["slow"].value - 2 * a["slow"].error > a["basic"].value + 2 * a["basic"].error and \
-        a["basic"].value - 2 * a["basic"].error > a["fast"].value + 2 * a["fast"].error
+    ok = amps["slow"].exceeds(amps["basic"].value + 2 * amps["basic"].error) and \
+        amps["basic"].exceeds(amps["fast"].value + 2 * amps["fast"].error)
     return Outcome("max|v_x at P| after the drive stops: " + ", ".join(
         f"{k} {v}" for k, v in amps.items()) + f" m/s ({AFTER_DRIVE_ERROR} of the basic "
         f"drive, its relative error {rel:.2g} carried to the others; basic without heat "
@@ -1096,9 +1092,11 @@ def source_code(path: Path) -> bytes:
     tree = ast.parse(path.read_bytes(), filename=str(path))
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
-        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) \
-                and body and isinstance(body[0], ast.Expr) \
-                and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+        documented = isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef,
+                                       ast.AsyncFunctionDef)) and body \
+            and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+            and isinstance(body[0].value.value, str)
+        if documented:
             node.body = body[1:] or [ast.Pass()]
     return ast.dump(tree).encode()
 
@@ -1298,10 +1296,10 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
         timing = (f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
                   f"{made}.")
     else:
-        stale = sum(not r.get("current", True) for r in records)  # made here: current
         last = base / "paper.md"        # the last whole pipeline's time, kept over a redraw
         kept = re.search(r"Wall time of the whole pipeline: [^)]*\)\.",
                          last.read_text() if last.is_file() else "")
+        stale = sum(not r.get("current", True) for r in records)  # made here: current
         timing = (f"{kept.group(0)} " if kept else "") + (
                   f"A partial pipeline (`--only`): {wall:.0f} s {made}." if wall is not None
                   else f"Report redrawn from the runs already there (`--report-only`): "

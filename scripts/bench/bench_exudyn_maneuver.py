@@ -189,18 +189,17 @@ def main() -> None:
     except ImportError:
         sys.exit("bench_exudyn_maneuver.py needs the Python package 'exudyn' "
                  "(pip install -e .[bench])")
-    meshes = args.meshes
     out = Path(args.out)
     print(f"exudyn {exudyn.__version__}", flush=True)
     ours(out, 2, 1, 0.2, 0.4)                 # warm-up: our kernels compiled
     exudyn_run(2, 1, 0.2, 0.4, args.exudyn_atol)
-    nx_ref, ny_ref = (2 * max(m[0] for m in meshes), 2 * max(m[1] for m in meshes))
+    nx_ref, ny_ref = (2 * max(m[0] for m in args.meshes), 2 * max(m[1] for m in args.meshes))
     ref = ours(out, nx_ref, ny_ref, min(args.dts) / 4.0, args.t_end)
     scale = np.abs(ref["w"]).max()
     print(f"reference: ours {nx_ref}x{ny_ref}, dt {min(args.dts) / 4:g} s, "
           f"{ref['solve_s']:.1f} s, max |w_P| = {scale:.6f} m", flush=True)
     rows = []
-    for nx, ny in meshes:
+    for nx, ny in args.meshes:
         for dt in args.dts:
             for r in (ours(out, nx, ny, dt, args.t_end),
                       exudyn_run(nx, ny, dt, args.t_end, args.exudyn_atol)):
