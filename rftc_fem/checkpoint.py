@@ -49,8 +49,8 @@ FORMAT = 1
 LATEST = "latest"
 HEADER = "header.json"
 
-OUTPUT_ONLY = ("out", "t_end", "checkpoint_every", "restart", "no_progress", "log_level",
-               "pictures", "write_every")
+OUTPUT_ONLY = ("out", "overwrite", "t_end", "checkpoint_every", "restart", "no_progress",
+               "log_level", "traceback", "pictures", "write_every")
 """Command-line values a restart may change: where and how much is written, how far to go."""
 
 

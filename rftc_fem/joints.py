@@ -124,6 +124,7 @@ class Clamp(Multipliers):
         pos = np.array([b in value_blocks for b in blocks])
         local = d0 - np.where(pos[:, None], bq[:3], 0.0)
         self.d_body = np.repeat(local @ A0, 3, axis=0)                    # rows: A0^T (d0 - r_c0)
+        self._kept = None                  # (angles, kinematics) of the last evaluation
         comm = plate.mesh.comm
         n = len(self.dofs)
         self.start = comm.exscan(n) or 0
@@ -143,8 +144,17 @@ class Clamp(Multipliers):
 
     def _kinematics(self, second: bool = False):
         """(A d')_c of each row, its theta-derivatives (n, 3) and, with ``second``, the
-        second derivatives (n, 3, 3)."""
+        second derivatives (n, 3, 3); kept while the body's angles are unchanged (SNES asks
+        for the residual and the Jacobian at one state; a prescribed body never turns)."""
         th = self.body.body.q[3:]
+        key = th.tobytes()
+        kept = self._kept
+        if kept is not None and kept[0] == key and (kept[1][2] is not None or not second):
+            return kept[1]
+        self._kept = (key, self._evaluate_kinematics(th, second))
+        return self._kept[1]
+
+    def _evaluate_kinematics(self, th: np.ndarray, second: bool):
         frame = self.body.body.frame
         A = frame.matrix(th)
         g = np.einsum("nj,nj->n", A[self.comp], self.d_body)

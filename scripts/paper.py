@@ -365,6 +365,11 @@ for _a in HELD_ANGLES:
     RUNS[f"s712_held_{_a}"] = Run("maneuver", ("--model", "rftc", "--omega-s", "0",
                                                "--solar-angle", _a, *T711),
                                   ("--omega-s", "0", "--solar-angle", _a), cost=8)
+# ... and the free satellite with a hub 10x heavier (mass and inertia): between the two
+HEAVY_HUB = ("--hub-mass", "20000", "--hub-inertia", "2000", "2000", "2000")
+for _a in HELD_ANGLES:
+    RUNS[f"s712_heavy_{_a}"] = Run("satellite_array", ("--model", "rftc", "--solar-angle", _a,
+                                                       *HEAVY_HUB, *T711), cost=6)
 
 
 def _trend_and_held_hub(h: "Histories") -> Outcome:
@@ -372,19 +377,20 @@ def _trend_and_held_hub(h: "Histories") -> Outcome:
     satellite and for the array on a hub held at rest."""
     out = _sweep("solar-angle", "growth", "increasing", TREND_ANGLES)(h)
     lo, hi = HELD_ANGLES
-    free = [h.growth(r, "P.w", 5.0) for r in (sweep_run("solar-angle", lo),
-                                               sweep_run("solar-angle", hi))]
-    held = [h.growth(f"s712_held_{a}", "P.w", 5.0) for a in HELD_ANGLES]
-
-    def ratio(ms):
-        return ms[1].value / ms[0].value if ms[0].value != 0 else float("nan")
-
-    return Outcome(f"{out.measure}; growth of the P.w amplitude at {lo} / {hi} deg: free "
-                   f"satellite {free[0]} / {free[1]} 1/s (ratio {ratio(free):.2g}), hub held "
-                   f"at rest {held[0]} / {held[1]} 1/s (ratio {ratio(held):.2g}); "
-                   f"sin {hi} / sin {lo} = "
-                   f"{np.sin(np.radians(float(hi))) / np.sin(np.radians(float(lo))):.2g}",
-                   out.verdict)
+    hubs = {"free satellite": [sweep_run("solar-angle", a) for a in HELD_ANGLES],
+            "10x heavier hub": [f"s712_heavy_{a}" for a in HELD_ANGLES],
+            "hub held at rest": [f"s712_held_{a}" for a in HELD_ANGLES]}
+    parts = []
+    for hub, runs in hubs.items():
+        g = [h.growth(r, "P.w", 5.0) for r in runs]
+        ratio = g[1].value / g[0].value if g[0].value != 0 else float("nan")
+        halves = "; ".join(f"{a} deg {h.growth(r, 'P.w', 5.0, 50.0)} then "
+                           f"{h.growth(r, 'P.w', 50.0)}" for a, r in zip(HELD_ANGLES, runs))
+        parts.append(f"{hub} {g[0]} / {g[1]} 1/s (ratio {ratio:.2g}; over 5-50 s then 50-100 "
+                     f"s: {halves})")
+    sines = np.sin(np.radians(float(hi))) / np.sin(np.radians(float(lo)))
+    return Outcome(f"{out.measure}; growth of the P.w amplitude at {lo} / {hi} deg: "
+                   f"{'; '.join(parts)}; sin {hi} / sin {lo} = {sines:.2g}", out.verdict)
 
 
 CLAIMS.append(Claim(
@@ -395,13 +401,15 @@ CLAIMS.append(Claim(
     _trend_and_held_hub,
     reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): the growth "
            "rate rises from 45 deg to its largest value (the measure) and falls from there "
-           "toward grazing incidence, so the paper's trend holds only below that angle. Most "
-           "of the fall comes from the free hub: on a hub held at rest (runs s712_held_65, "
-           "s712_held_85) the growth at 85 deg keeps most of its value at 65 deg, while the "
-           "free satellite's falls to a fraction of it (the ratios in the measure). The "
-           "feedback of the rays on a tilted face scales as sin alpha_0 (docs/thermal.md, 'Sun tilt'), which "
-           "predicts a slight rise. Why the hub's part in the vibration weakens the growth "
-           "toward grazing, and what is left of the fall on the held hub, are not settled"))
+           "toward grazing incidence, so the paper's trend holds only below that angle. The "
+           "fall is not the free hub's: over 5-50 s the P.w amplitude grows at 85 deg at "
+           "0.8-1 times its 65 deg rate on every hub (free, 10x heavier, held at rest: runs "
+           "s712_heavy_*, s712_held_*); over 50-100 s its growth at 85 deg falls, to about "
+           "zero on the free and the heavier hub and to less than half on the held one, "
+           "while at 65 deg it keeps its rate (the halves in the measure). The rate over the "
+           "whole run mixes the two halves, which is why it had seemed to depend on the hub. The feedback of the rays on a tilted face scales as "
+           "sin alpha_0 (docs/thermal.md, 'Sun tilt'), which predicts a slight rise; what "
+           "stops the growth near grazing incidence after about 50 s is not settled"))
 CLAIMS.append(Claim(
     "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
     "coefficient k/(rho c)), the thermally induced vibration also weakens",

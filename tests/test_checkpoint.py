@@ -7,6 +7,7 @@ contact history) must differ, so that the comparison can see a missing piece.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import re
 import signal
@@ -281,3 +282,14 @@ def test_restart_may_change_solver_options_but_not_the_model(tmp_path):
     assert solver == ["-rftc_jacobian_reuse no (checkpoint: (unset))"]
     with pytest.raises(checkpoint.CheckpointError, match="theta0 = 3.0"):
         checkpoint.check_arguments(ck, {"theta0": 3.0, "petsc": {"rftc_snes_rtol": "1e-10"}})
+
+
+def test_restart_arguments_leave_out_where_and_how_output_is_written(tmp_path):
+    """Options.from_args: --overwrite (a new output directory cleared first) and --traceback
+    change no number of the run, so a restart may differ in them."""
+    run = {"theta0": 2.0, "out": "a", "overwrite": False, "traceback": False}
+    saved = checkpoint.Options.from_args(argparse.Namespace(**run)).arguments
+    ck = checkpoint.Checkpoint(tmp_path, {"arguments": saved}, {})
+    again = {**run, "out": "b", "overwrite": True, "traceback": True}
+    assert checkpoint.check_arguments(
+        ck, checkpoint.Options.from_args(argparse.Namespace(**again)).arguments) == []
