@@ -41,7 +41,7 @@ from .model import Model
 from .plate import Plate, rectangle
 from .probes import PlateProbes
 from .rigid import RigidBody
-from .shadow import ShadowCaster
+from .shadow import MAX_CHANGE, ShadowCaster
 from .simulation import Simulation
 from .tables import SEC72
 from .thermal import HeatModel, ThermalPlate
@@ -182,11 +182,13 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
                geometry: ArrayGeometry | None = None, contact: ContactSettings | None = None,
                *, nx: int = 4, ny: int = 2, drive_name: str = "basic",
                drive_times: tuple[float, float, float] | None = None, rho_inf: float = 0.6,
-               shadowing: bool = True, satellite_mass: float = 2000.0,
+               shadowing: bool = True, shadow_change: float = MAX_CHANGE,
+               satellite_mass: float = 2000.0,
                satellite_inertia=(200.0, 200.0, 200.0), prefix: str = "rftc_") -> Deployment:
     """Build the Sec. 7.2 scene: the panels of ``material`` folded as ``geometry``, their
-    ``heat`` model (None or model rfc: no temperatures; its ``sun_rise``), the satellite (``shadowing``: its
-    shadow on the panels), hinges, guide wires and the drive of Eq. (55) (``drive_times``:
+    ``heat`` model (None or model rfc: no temperatures; its ``sun_rise``), the satellite
+    (``shadowing``: its shadow on the panels; ``shadow_change``: ``ShadowCaster.max_change``
+    of the adaptive step), hinges, guide wires and the drive of Eq. (55) (``drive_times``:
     (t1, t2, t3) instead of those of ``drive_name``), and ``contact`` (None: none)."""
     if drive_name not in DRIVES:
         raise ValueError(f"drive must be one of {tuple(DRIVES)}, got {drive_name!r}")
@@ -221,7 +223,8 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
     contact_term = scene.add(_contact(geo, panels, sat_term, contact, band)) \
         if contact is not None else None
     # the satellite's shadow on the panels (c_s of Eq. 36)
-    shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))])) \
+    shadow = scene.add(ShadowCaster(thermals, boxes=[(sat, -np.ones(3), np.ones(3))],
+                                    max_change=shadow_change)) \
         if thermal_on and shadowing else None
     # Newton's strategy as measured over the whole deployment (docs/benchmarks.md, "Newton
     # strategy"): contact or heat take a fresh Jacobian at each step (their active set and
@@ -238,6 +241,7 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
                 "theta0_deg": np.rad2deg(geo.theta0), "panels": geo.n_panels,
                 "panel_length": geo.panel_length, "width": geo.width,
                 "nx": nx, "ny": ny, "rho_inf": rho_inf, "shadowing": shadow is not None,
+                "shadow_change": shadow_change,
                 "coupling": heat.coupling,
                 "sun_direction": None if heat.sun is None else heat.sun.direction,
                 "heat_variant": heat.variant, "theta": heat.theta,

@@ -20,6 +20,8 @@ role (protocol)           what the model does with it
                           a rising sun)
 :class:`AfterStep`        ``after_step(t)`` after each accepted step (the shadow, Eq. 36)
 :class:`StepLimiter`      ``max_step()``: the largest step the trial state admits (contact)
+:class:`StepForecast`     ``next_step()``: the largest next step of an adaptive run, from the
+                          accepted state (the shadow's rate of change)
 :class:`Lagged`           ``lagged_fields()``: the fields a staggered step solves first, with
                           the others of the last step (``finalize(coupling="staggered")``)
 ``checkpoint.Stateful``   a state holder checkpointed with the run (when the part is neither
@@ -115,6 +117,13 @@ class StepLimiter(Protocol):
     """Bounds the step: the largest step the trial state admits."""
 
     def max_step(self) -> float: ...
+
+
+@runtime_checkable
+class StepForecast(Protocol):
+    """Bounds an adaptive run's next step from the accepted state."""
+
+    def next_step(self) -> float: ...
 
 
 class PlateDynamics:
@@ -235,6 +244,10 @@ class Model:
         return [o for o in (*self.parts, *self.terms(), *self.integrators())
                 if isinstance(o, StepLimiter)]
 
+    def forecasts(self) -> list:
+        """Parts that bound an adaptive run's next step."""
+        return [p for p in self.parts if isinstance(p, StepForecast)]
+
     def state_holders(self) -> list:
         """Parts with a state that are checkpointed neither as terms nor as integrators."""
         return [p for p in self.parts if isinstance(p, Stateful)
@@ -266,7 +279,8 @@ class Model:
         sim = Simulation(system, self.integrators(), before_step=self.before_step_hooks(),
                          after_step=self.after_step_hooks(), prefix=prefix,
                          newton_options=newton_options, stages=stages,
-                         limiters=self.limiters(), state_holders=self.state_holders())
+                         limiters=self.limiters(), forecasts=self.forecasts(),
+                         state_holders=self.state_holders())
         self._set_error_arms(sim.comm)
         for hook in sim.before_step:
             hook(t0)
@@ -288,7 +302,7 @@ class Model:
 
 
 _ROLES = (Fields, Term, Terms, Integrator, Integrated, TimeDependent, AfterStep, StepLimiter,
-          Lagged, Stateful)
+          StepForecast, Lagged, Stateful)
 COUPLINGS = ("monolithic", "staggered")
 
 

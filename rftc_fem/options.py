@@ -26,6 +26,7 @@ from forms.plate import PlateMaterial
 from . import cli
 from .model import COUPLINGS
 from .plate import Plate, rectangle
+from .shadow import MAX_CHANGE
 from .tables import SEC6_PLATE, SEC62_FLUX, TABLE1
 from .thermal import DEFAULT_SPACE, SPACES
 
@@ -153,6 +154,9 @@ def add_satellite_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shadow", choices=("on", "off"), default="off",
                    help="shadows of the other bodies on the plates (c_s, Eq. 36); the hub's covers "
                         "the array's root x < 1 + tan(a0) m when the sun stands over the hub side")
+    p.add_argument("--shadow-change", type=cli.Number(low=0.0, high=1.0, low_open=True), default=MAX_CHANGE, metavar="C",
+                   help="adaptive step (--tol): the largest change of c_s at a node in one "
+                        "step, at the rate of the last step (a shadow's edge sweeping a cell)")
     p.add_argument("--hub-mass", type=cli.positive, default=d["hub_mass"], help="hub mass (kg)")
     p.add_argument("--hub-inertia", type=cli.positive, nargs=3, default=list(d["hub_inertia"]),
                    metavar=("JX", "JY", "JZ"), help="hub inertia in its frame (kg m^2)")

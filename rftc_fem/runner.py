@@ -238,6 +238,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
         summary = {**head, "status": stats.status,
                    "steps": stats.steps, "rejected_steps": stats.rejected_steps,
                    "limited_steps": stats.limited_steps,
+                   "forecast_steps": stats.forecast_steps,
                    "error_rejections": stats.error_rejections,
                    "newton_iterations": stats.newton_iterations,
                    "max_newton_iterations": stats.max_newton_iterations,

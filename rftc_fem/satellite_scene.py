@@ -37,7 +37,7 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
                     release_at=release_at, hub_mass=args.hub_mass,
                     hub_inertia=tuple(args.hub_inertia),
-                    shadowing=args.shadow == "on")
+                    shadowing=args.shadow == "on", shadow_change=args.shadow_change)
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))
 
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                   "specific_heat": args.specific_heat, "damping": args.damping,
                   "nx": args.nx, "ny": args.ny, "rho_inf": args.rho_inf,
                   "heat_variant": args.heat_variant, "theta": args.theta,
-                  "shadow": args.shadow, "sun_rise_s": args.sun_rise, "coupling": args.coupling,
+                  "shadow": args.shadow, "shadow_change": args.shadow_change, "sun_rise_s": args.sun_rise, "coupling": args.coupling,
                   "hub_mass": args.hub_mass, "hub_released_at": release_at,
                   "hub_inertia": list(args.hub_inertia),
                   "temperature_space": sat.thermal.space_name if sat.thermal.enabled else None,

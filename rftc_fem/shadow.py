@@ -33,7 +33,11 @@ shadowed area exactly (the footprint area is the integral of the node's basis fu
 
 ``ShadowCaster.update()`` evaluates the configuration currently in the plates' r: call it
 after each accepted step, so a step uses the shadow of the previous one (one-step lag; the
-heat load at t_n and t_{n+1} of the theta-method share that c_s). Every rank computes the
+heat load at t_n and t_{n+1} of the theta-method share that c_s). No local error estimate
+sees that lag, so the adaptive step asks ``next_step()``: the step over which c_s, changing
+at the last step's largest rate at a node, changes by ``max_change`` (default
+:data:`MAX_CHANGE`, what the deployment's fixed 0.05 s step gives while a shadow's edge
+sweeps over a panel; docs/benchmarks.md). Every rank computes the
 footprint areas of its owned cells against all occluder triangles (gathered to all ranks and
 sorted by their cells' material coordinates, so their set and order do not depend on the
 partition); the per-node sums are completed over the ranks (ghost reverse scatter) and the
@@ -51,6 +55,7 @@ from petsc4py import PETSc
 from . import compat
 from .elements import vertex_dofs
 
+MAX_CHANGE = 0.04   # largest change of c_s at a node in one adaptive step
 _FAN = np.array([[0, 1], [1, 3], [3, 2], [2, 0]])           # cell boundary edges, cyclic
 _QUARTER = np.array([[0, 1, 2], [1, 3, 0], [2, 0, 3], [3, 2, 1]])  # node i, neighbours a, b
 
@@ -220,13 +225,20 @@ class ShadowCaster:
 
     ``boxes``: (RigidBody, lo, hi) blocks in the body frame (e.g. the satellite, +-1 m).
     ``sun``: ray direction s (default: the first plate's ``Sun.direction``).
+    ``max_change``: the change of c_s at a node that ``next_step`` allows in one step.
     """
 
-    def __init__(self, thermals: Sequence, boxes: Sequence = (), sun: np.ndarray | None = None
-                 ) -> None:
+    def __init__(self, thermals: Sequence, boxes: Sequence = (), sun: np.ndarray | None = None,
+                 max_change: float = MAX_CHANGE) -> None:
         th = [t for t in thermals if t.enabled]
         if not th:
             raise ValueError("ShadowCaster needs at least one ThermalPlate with temperatures")
+        if not 0.0 < max_change <= 1.0:
+            raise ValueError(f"the largest change of c_s in a step must lie in (0, 1], got "
+                             f"{max_change!r}")
+        self.max_change = float(max_change)
+        self.t = np.nan      # time of the last update
+        self.rate = 0.0      # largest |d c_s / dt| at a node over the last step (1/s)
         self.receivers = [_Receiver(t) for t in th]
         s = np.asarray(th[0].sun.direction if sun is None else sun, float)
         if not np.linalg.norm(s) > 0:
@@ -253,17 +265,32 @@ class ShadowCaster:
         return out
 
     def after_step(self, t: float) -> None:
-        """c_s of the next step from this accepted step (a one-step lag; Model role)."""
+        """c_s of the next step from this accepted step (a one-step lag; Model role), and the
+        rate at which it changed since the last update."""
+        before = [rec.thermal.shadow.x.array.copy() for rec in self.receivers]
         self.update()
+        change = max((float(np.abs(rec.thermal.shadow.x.array - b).max(initial=0.0))
+                      for rec, b in zip(self.receivers, before)), default=0.0)
+        change = self.comm.allreduce(change, op=MPI.MAX)
+        self.rate = change / (t - self.t) if t > self.t else 0.0
+        self.t = t
+
+    def next_step(self) -> float:
+        """The step after which c_s, changing at the last step's rate, has moved by
+        ``max_change`` at a node (inf while it is at rest; Model role, adaptive steps)."""
+        return self.max_change / self.rate if self.rate > 0.0 else np.inf
 
     def state(self) -> dict[str, np.ndarray]:
-        """c_s of every receiving plate (checkpoint: it is kept by the after-step work)."""
-        return {f"f{k}": rec.thermal.shadow.x.array for k, rec in enumerate(self.receivers)}
+        """c_s of every receiving plate and its last rate (checkpoint: the after-step work
+        keeps them)."""
+        out = {f"f{k}": rec.thermal.shadow.x.array for k, rec in enumerate(self.receivers)}
+        return {**out, "t_rate": np.array([self.t, self.rate])}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Inverse of :meth:`state`."""
         for k, rec in enumerate(self.receivers):
             rec.thermal.shadow.x.array[:] = state[f"f{k}"]
+        self.t, self.rate = (float(v) for v in state["t_rate"])
 
     def update(self) -> None:
         """Recompute c_s on every plate (collective)."""

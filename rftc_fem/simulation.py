@@ -22,7 +22,9 @@ their effect, the reactions, moves the bodies and plates they join, and that is 
 Step limiters (by default every integrator or global term with a ``max_step()`` method, e.g.
 ``Contact``, which resolves impacts) are asked after each converged Newton solve for the
 largest step the trial state admits; a longer step is rejected and retried at that size (not
-below dt_min), and grows back like a step halved after a Newton failure.
+below dt_min), and grows back like a step halved after a Newton failure. An adaptive run also
+takes no step longer than its ``forecasts`` allow (objects with ``next_step()``, asked before
+each step: the shadow, whose one-step lag no error estimate sees; rftc_fem/shadow.py).
 
 Newton's start in each step is the integrators' predictor (rftc_fem/integrators.py); the
 command-line option ``-<prefix>predictor velocity|state`` sets it for every generalized-alpha
@@ -88,6 +90,7 @@ class RunStats:
     max_newton_iterations: int = 0
     error_rejections: int = 0
     limited_steps: int = 0
+    forecast_steps: int = 0      # adaptive steps shortened by a forecast (the shadow)
 
 
 @dataclass
@@ -108,7 +111,8 @@ class Simulation:
     ``before_step``: hooks ``f(t_new)`` called in order before each step is solved (loads,
     prescribed motions, Dirichlet values); ``after_step``: hooks ``f(t)`` called in order
     after each accepted step (the shadow update, outputs). ``limiters``: objects with
-    ``max_step()`` (default: the integrators and global terms that have one).
+    ``max_step()`` (default: the integrators and global terms that have one); ``forecasts``:
+    objects with ``next_step()``, which bound an adaptive run's steps.
     ``state_holders``: objects with ``state()`` / ``set_state()`` whose state the hooks keep
     (e.g. the shadow field c_s), checkpointed with the integrators (rftc_fem/checkpoint.py).
     """
@@ -119,7 +123,7 @@ class Simulation:
                  after_step: Sequence[Hook] | Hook = (),
                  prefix: str = "rftc_", newton_options: dict | None = None,
                  stages: Sequence[NewtonSolver] | None = None,
-                 limiters: Sequence | None = None,
+                 limiters: Sequence | None = None, forecasts: Sequence = (),
                  state_holders: Sequence = ()) -> None:
         self.system = system
         self.integrators = list(integrators)
@@ -145,6 +149,7 @@ class Simulation:
             limiters = [o for o in (*self.integrators, *system.terms) if hasattr(o, "max_step")]
         self.limiters = [o for k, o in enumerate(limiters)
                          if not any(o is other for other in limiters[:k])]
+        self.forecasts = list(forecasts)
 
     def _before(self, t: float) -> None:
         for hook in self.before_step:
@@ -299,6 +304,10 @@ class Simulation:
         local = min(o.max_step() for o in self.limiters)
         return self.comm.allreduce(local, op=MPI.MIN)
 
+    def next_step(self) -> float:
+        """Smallest ``next_step()`` of the forecasts (each the same on every rank)."""
+        return min((o.next_step() for o in self.forecasts), default=np.inf)
+
     def run(self, t0: float, t_end: float, dt: float, dt_min: float | None = None,
             grow_after: int = 4, progress: Callable[[float], None] | None = None,
             tol: float | None = None, resume: bool = False,
@@ -330,6 +339,9 @@ class Simulation:
         try:
             while t_end - t > 1e-9 * dt:
                 h_step = min(h, t_end - t)
+                if tolerance is not None and h_step > max(self.next_step(), dt_min):
+                    h_step = max(self.next_step(), dt_min)
+                    st.forecast_steps += 1
                 if t_end - (t + h_step) < 1e-6 * h_step:  # no sliver of a last step
                     h_step = t_end - t
                 for it in self.integrators:

@@ -16,7 +16,7 @@ from .model import Model
 from .plate import Plate, rectangle
 from .probes import PlateProbes
 from .rigid import RigidBody
-from .shadow import ShadowCaster
+from .shadow import MAX_CHANGE, ShadowCaster
 from .simulation import Simulation
 from .thermal import HeatModel, ThermalPlate
 
@@ -117,7 +117,8 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
               width: float = 1.0, nx: int = 16, ny: int = 2, *, rho_inf: float = 0.6,
               prescribed_motion=None, release_at: float | None = None,
               hub_mass: float = 2000.0, hub_inertia=(200.0, 200.0, 200.0),
-              shadowing: bool = False, prefix: str = "rftc_") -> Satellite:
+              shadowing: bool = False, shadow_change: float = MAX_CHANGE,
+              prefix: str = "rftc_") -> Satellite:
     """Table 1 satellite with the array's ``heat`` model (rftc | rfct | rfc).
 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
@@ -125,7 +126,8 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     Cardan angle about y_c is free (the applied angular velocity released, Sec. 7.1.3),
     its other coordinates still held. ``shadowing``: the hub (a 2 m cube) casts
     its shadow on the array (c_s of Eq. 36, rftc_fem/shadow.py), updated after each accepted
-    step; with the sun's in-plane component toward the hub it covers the root region. The
+    step; with the sun's in-plane component toward the hub it covers the root region
+    (``shadow_change``: ``ShadowCaster.max_change`` of the adaptive step). The
     sun rises as ``heat.sun_rise`` says (``thermal.ThermalPlate``). Probes: P at the array's
     free corner (P.w in the hub frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular
     velocity about y_c), plus the clamp's constraint residual.
@@ -145,7 +147,8 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     shadow = None
     if shadowing and thermal.enabled:
         half = np.ones(3)                      # the 2 m cube of hub_and_array
-        shadow = scene.add(ShadowCaster([thermal], boxes=[(hub, -half, half)]))
+        shadow = scene.add(ShadowCaster([thermal], boxes=[(hub, -half, half)],
+                                        max_change=shadow_change))
     # modified Newton as measured to keep the probes (docs/benchmarks.md, "Newton strategy"):
     # the free satellite (with or without the hub's shadow) keeps a Jacobian across steps;
     # the prescribed motion (the maneuver) takes a fresh one at each step

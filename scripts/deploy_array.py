@@ -102,6 +102,7 @@ def main(args: argparse.Namespace) -> dict:
                        drive_name=args.drive,
                        drive_times=tuple(args.drive_times) if args.drive_times else None,
                        rho_inf=args.rho_inf, shadowing=args.shadow == "on",
+                       shadow_change=args.shadow_change,
                        satellite_mass=args.hub_mass, satellite_inertia=tuple(args.hub_inertia))
     scalars = {p.name: {} for p in scene.panels}
     for p, th in zip(scene.panels, scene.thermals):

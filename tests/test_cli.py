@@ -81,6 +81,7 @@ def _refused(script, *args, out):
     ("satellite_array", ["--t-end", "inf"], "--t-end"),
     ("satellite_array", ["--dt", "0.5", "--t-end", "0.1"], "--dt"),
     ("deploy_array", ["--theta0", "200"], "'200'"),                 # degrees, as typed
+    ("deploy_array", ["--shadow-change", "0"], "--shadow-change"),
     ("clamped_plate_thermal", ["--emissivity-top", "2"], "--emissivity-top"),
     ("cantilever_thermal", ["--ny", "1.5"], "--ny"),
     ("checks/verification", ["clamped-plate", "--h", "-0.01"], "--h"),

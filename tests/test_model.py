@@ -93,6 +93,36 @@ def test_step_limiter_part_limits_the_step():
     assert part.calls["restore"] == 1 and part.calls["update"] == 2
 
 
+class Forecast:
+    """A part that allows an adaptive run no step longer than ``limit``."""
+
+    name = "forecast"
+
+    def __init__(self, limit: float) -> None:
+        self.limit = limit
+
+    def next_step(self) -> float:
+        return self.limit
+
+
+def test_forecast_part_bounds_the_adaptive_steps_only():
+    """A part with next_step() = 0.02 s: an adaptive run (tol) takes no longer step and counts
+    the steps it shortened, none rejected for it; a fixed-step run ignores it."""
+    scene = Model(AlphaParameters(0.8))
+    clamped_plate(scene)
+    scene.add(Forecast(0.02))
+    sim = scene.finalize()
+    assert len(sim.forecasts) == 1
+    st = sim.run(0.0, 0.5, 0.1, tol=1.0)
+    assert st.dt_max <= 0.02 * (1 + 1e-12) and st.forecast_steps > 0
+    assert st.limited_steps == 0 and st.t == pytest.approx(0.5)
+    fixed = Model(AlphaParameters(0.8))
+    clamped_plate(fixed)
+    fixed.add(Forecast(0.02))
+    st = fixed.finalize().run(0.0, 0.3, 0.1)
+    assert (st.steps, st.forecast_steps, st.dt_max) == (3, 0, pytest.approx(0.1))
+
+
 def test_summary_counts_limited_steps(tmp_path):
     """summary.json splits the rejected steps: the one redone at the part's step limit."""
     scene = Model(AlphaParameters(0.8))

@@ -202,3 +202,32 @@ if __name__ == "__main__":  # the MPI comparison runs this file as a script
     result = oblique_case()
     if MPI.COMM_WORLD.rank == 0:
         Path(sys.argv[1]).write_text(json.dumps(result))
+
+
+def test_next_step_from_the_rate_of_the_shadow_edge():
+    """ShadowCaster.next_step: the upper panel moved by dx in dt moves the shadow's edge
+    across the lower panel's footprints; the largest change of c_s at a node is the closed
+    form's (strip_coverage at both edges), the rate that over dt, and the next step the one
+    after which c_s moves by max_change at that rate. At rest it is unbounded."""
+    n, dx, dt, allowed = 8, 0.02, 0.5, 0.1
+    comm = MPI.COMM_WORLD
+    low = Plate(rectangle(comm, 1.0, 1.0, n, n), MAT, name="low")
+    up, moved = (Plate(rectangle(comm, 1.0, 1.4, 3, 3), MAT, name="up",
+                       initial=lambda X, e=e: ufl.as_vector([e + X[0], X[1] - 0.2, 0.1]))
+                 for e in (OFFSET, OFFSET + dx))
+    tl, tu = thermal(low), thermal(up)
+    caster = ShadowCaster([tl, tu], max_change=allowed)
+    caster.after_step(0.0)
+    assert caster.next_step() == np.inf
+    caster.after_step(dt)                      # nothing moved
+    assert caster.next_step() == np.inf
+    up.r.x.array[:] = moved.r.x.array
+    caster.after_step(2 * dt)
+    x, h = node_x(tl), 1.0 / n
+    change = np.abs(strip_coverage(x, h, OFFSET + dx) - strip_coverage(x, h, OFFSET)).max()
+    change = comm.allreduce(change, op=MPI.MAX)
+    assert change == pytest.approx(dx / h)     # the edge stays inside one footprint
+    assert caster.rate == pytest.approx(change / dt, rel=1e-12)
+    assert caster.next_step() == pytest.approx(allowed * dt / change, rel=1e-12)
+    with pytest.raises(ValueError, match="change of c_s"):
+        ShadowCaster([tl, tu], max_change=0.0)
