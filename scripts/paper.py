@@ -860,7 +860,26 @@ def _panel_stresses(h: "Histories") -> Outcome:
     return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows)
                    + f"; the panel's maximum lies on a hinge line in {on_hinge} of "
                    f"{4 * len(rows)} cases; without heat (s72_no_thermal) the largest at these "
-                   f"times is {peak_cold:.3g} Pa", verdict(ok))
+                   f"times is {peak_cold:.3g} Pa; " + _held_root(h, X, node_plate, times, vm),
+                   verdict(ok))
+
+
+def _held_root(h: "Histories", X: np.ndarray, node_plate: np.ndarray, times: np.ndarray,
+               vm: np.ndarray) -> str:
+    """Panel 1's stress at its hinge to the satellite (the nodes that never move) against
+    E alpha (T0 - T_ref) of the same nodes: the stress of a plate whose expansion along that
+    line is held (the hinge fixes the along-edge slope r_y in the satellite's frame)."""
+    d = h.fields("s72_basic", "displacement")[3].reshape(len(times), len(X), -1)
+    root = (node_plate == 1) & (np.linalg.norm(d, axis=2).max(axis=0) < 1e-9)
+    T0 = h.fields("s72_basic", "T0")[3]
+    held = TABLE1["E"] * TABLE1["alpha"]
+    parts = []
+    for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
+        k = int(np.argmin(np.abs(times - t_paper)))
+        parts.append(f"{times[k]:.3g} s: {vm[k, root].max():.3g} against "
+                     f"{held * (T0[k, root].mean() - TABLE1['T_ref']):.3g}")
+    return (f"panel 1 on its {int(root.sum())} nodes at the satellite hinge, largest von Mises "
+            "against E alpha (T0 - T_ref) of their mean T0 (Pa): " + "; ".join(parts))
 
 
 CLAIMS.append(Claim(
