@@ -380,12 +380,28 @@ def _trend_and_held_hub(h: "Histories") -> Outcome:
     hubs = {"free satellite": [sweep_run("solar-angle", a) for a in HELD_ANGLES],
             "10x heavier hub": [f"s712_heavy_{a}" for a in HELD_ANGLES],
             "hub held at rest": [f"s712_held_{a}" for a in HELD_ANGLES]}
+    def half(r: str, t0: float, t1: float | None) -> str:
+        c = cycles(*h.xy(r, "P.w"), t0, t1)
+        period = f", period {c.period:.3g} s" if c is not None else ""
+        return f"{h.growth(r, 'P.w', t0, t1)}{period}"
+
+    def last_cycles(r: str) -> str:
+        """Mean amplitude of the last 3 cycles: fitted with the whole run's period and with
+        the second half's."""
+        a = [cycles(*h.xy(r, "P.w"), t0) for t0 in (5.0, 50.0)]
+        if any(c is None for c in a):
+            return "too few cycles"
+        whole, late = (float(np.mean(c.amplitudes[-3:])) for c in a)
+        return (f"last 3 cycles' amplitude {whole:.3g} m (whole run's period) or {late:.3g} m "
+                "(second half's)")
+
     parts = []
     for hub, runs in hubs.items():
         g = [h.growth(r, "P.w", 5.0) for r in runs]
         ratio = g[1].value / g[0].value if g[0].value != 0 else float("nan")
-        halves = "; ".join(f"{a} deg {h.growth(r, 'P.w', 5.0, 50.0)} then "
-                           f"{h.growth(r, 'P.w', 50.0)}" for a, r in zip(HELD_ANGLES, runs))
+        halves = "; ".join(f"{a} deg {half(r, 5.0, 50.0)} then {half(r, 50.0, None)}, "
+                           f"{last_cycles(r)}, P.T0 - T_ref {h[r]['P.T0'][-1]:.3g} K at the end"
+                           for a, r in zip(HELD_ANGLES, runs))
         parts.append(f"{hub} {g[0]} / {g[1]} 1/s (ratio {ratio:.2g}; over 5-50 s then 50-100 "
                      f"s: {halves})")
     sines = np.sin(np.radians(float(hi))) / np.sin(np.radians(float(lo)))
@@ -402,12 +418,16 @@ CLAIMS.append(Claim(
     reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): the growth "
            "rate rises from 45 deg to its largest value (the measure) and falls from there "
            "toward grazing incidence, so the paper's trend holds only below that angle. The "
-           "fall is not the free hub's: over 5-50 s the P.w amplitude grows at 85 deg at "
+           "fall does not need the free hub: over 5-50 s the P.w amplitude grows at 85 deg at "
            "0.8-1 times its 65 deg rate on every hub (free, 10x heavier, held at rest: runs "
-           "s712_heavy_*, s712_held_*); over 50-100 s its growth at 85 deg falls, to about "
-           "zero on the free and the heavier hub and to less than half on the held one, "
-           "while at 65 deg it keeps its rate (the halves in the measure). The rate over the "
-           "whole run mixes the two halves, which is why it had seemed to depend on the hub. The feedback of the rays on a tilted face scales as "
+           "s712_heavy_*, s712_held_*), and over 50-100 s its growth at 85 deg falls on "
+           "every hub, while at 65 deg it keeps its rate (the halves in the measure). At "
+           "85 deg T0 falls through the run (the absorbed flux is below the emission at "
+           "T_ref) and the period lengthens by 5-6 % from the first half to the second on "
+           "every hub. The cycle fit takes one period per window: over the whole run it "
+           "lowers the free satellite's last amplitudes at 85 deg against the fit with the "
+           "second half's period (the last 3 cycles in the measure), which is why its ratio "
+           "had seemed to single out the free hub. The feedback of the rays on a tilted face scales as "
            "sin alpha_0 (docs/thermal.md, 'Sun tilt'), which predicts a slight rise; what "
            "stops the growth near grazing incidence after about 50 s is not settled"))
 CLAIMS.append(Claim(
