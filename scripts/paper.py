@@ -400,7 +400,7 @@ def _trend_and_held_hub(h: "Histories") -> Outcome:
         g = [h.growth(r, "P.w", 5.0) for r in runs]
         ratio = g[1].value / g[0].value if g[0].value != 0 else float("nan")
         halves = "; ".join(f"{a} deg {half(r, 5.0, 50.0)} then {half(r, 50.0, None)}, "
-                           f"{last_cycles(r)}, P.T0 - T_ref {h[r]['P.T0'][-1]:.3g} K at the end"
+                           f"{last_cycles(r)}, P.T0 {h[r]['P.T0'][-1]:.3g} K at the end"
                            for a, r in zip(HELD_ANGLES, runs))
         parts.append(f"{hub} {g[0]} / {g[1]} 1/s (ratio {ratio:.2g}; over 5-50 s then 50-100 "
                      f"s: {halves})")
@@ -887,8 +887,9 @@ def _panel_stresses(h: "Histories") -> Outcome:
 def _held_root(h: "Histories", X: np.ndarray, node_plate: np.ndarray, times: np.ndarray,
                vm: np.ndarray) -> str:
     """Panel 1's stress at its hinge to the satellite (the nodes that never move) against
-    E alpha (T0 - T_ref) of the same nodes: the stress of a plate whose expansion along that
-    line is held (the hinge fixes the along-edge slope r_y in the satellite's frame)."""
+    E alpha |T0| of the same nodes (T0: the rise above T_ref), the stress of a plate whose
+    expansion along that line is held (the hinge fixes the along-edge slope r_y in the
+    satellite's frame), and each panel's mean T0."""
     d = h.fields("s72_basic", "displacement")[3].reshape(len(times), len(X), -1)
     root = (node_plate == 1) & (np.linalg.norm(d, axis=2).max(axis=0) < 1e-9)
     T0 = h.fields("s72_basic", "T0")[3]
@@ -896,10 +897,11 @@ def _held_root(h: "Histories", X: np.ndarray, node_plate: np.ndarray, times: np.
     parts = []
     for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
         k = int(np.argmin(np.abs(times - t_paper)))
+        means = "/".join(f"{T0[k, node_plate == p].mean():.3g}" for p in (1, 2, 3, 4))
         parts.append(f"{times[k]:.3g} s: {vm[k, root].max():.3g} against "
-                     f"{held * (T0[k, root].mean() - TABLE1['T_ref']):.3g}")
+                     f"{held * abs(T0[k, root].mean()):.3g} (T0 of panels 1/2/3/4 {means} K)")
     return (f"panel 1 on its {int(root.sum())} nodes at the satellite hinge, largest von Mises "
-            "against E alpha (T0 - T_ref) of their mean T0 (Pa): " + "; ".join(parts))
+            "against E alpha |T0| of their mean T0 (Pa): " + "; ".join(parts))
 
 
 CLAIMS.append(Claim(
@@ -911,11 +913,15 @@ CLAIMS.append(Claim(
     "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses,
     reason="the stresses are thermal: without heat the largest stress at these times is "
            "below every panel's maximum with heat (the measure), so neither the drive nor "
-           "contact sets the ranking; at 30 and 60 s no contact is active (row 7.2-d-contact). Panel 1, hinged "
-           "to the satellite at A, carries the largest thermal stress at every time, with its "
-           "maximum on a hinge line, where the hinges hold the heated plate, and off the hinge "
-           "lines the ranking is the same (the measure). Why panels 3-4 stay below panel 1 at "
-           "90 and 120 s, where the paper has them above, is not settled"))
+           "contact sets the ranking; at 30 and 60 s no contact is active (row 7.2-d-contact). "
+           "Panel 1, hinged to the satellite at A, carries the largest thermal stress at every "
+           "time, and off the hinge lines the ranking is the same. Its maximum lies on the "
+           "satellite hinge and follows E alpha |T0| of those nodes by a nearly constant "
+           "factor from 90 s on (the measure): that hinge fixes the along-edge slope r_y in "
+           "the satellite's frame and so holds the panel's expansion along the hinge line, "
+           "which the hinges between panels, moving with both panels, do not. At 90 and "
+           "120 s panels 3 and 4 are colder than panels 1 and 2 (the panels' T0 in the "
+           "measure), so in this model they carry less thermal stress, not more"))
 
 
 def _contact_window(run: str):
