@@ -154,7 +154,8 @@ def add_satellite_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shadow", choices=("on", "off"), default="off",
                    help="shadows of the other bodies on the plates (c_s, Eq. 36); the hub's covers "
                         "the array's root x < 1 + tan(a0) m when the sun stands over the hub side")
-    p.add_argument("--shadow-change", type=cli.Number(low=0.0, high=1.0, low_open=True), default=MAX_CHANGE, metavar="C",
+    p.add_argument("--shadow-change", type=cli.Number(low=0.0, high=1.0, low_open=True),
+                   default=MAX_CHANGE, metavar="C",
                    help="adaptive step (--tol): the largest change of c_s at a node in one "
                         "step, at the rate of the last step (a shadow's edge sweeping a cell)")
     p.add_argument("--hub-mass", type=cli.positive, default=d["hub_mass"], help="hub mass (kg)")

@@ -380,6 +380,7 @@ def _trend_and_held_hub(h: "Histories") -> Outcome:
     hubs = {"free satellite": [sweep_run("solar-angle", a) for a in HELD_ANGLES],
             "10x heavier hub": [f"s712_heavy_{a}" for a in HELD_ANGLES],
             "hub held at rest": [f"s712_held_{a}" for a in HELD_ANGLES]}
+
     def half(r: str, t0: float, t1: float | None) -> str:
         c = cycles(*h.xy(r, "P.w"), t0, t1)
         period = f", period {c.period:.3g} s" if c is not None else ""
@@ -1205,7 +1206,7 @@ class Histories:
     """Probe histories of the runs (loaded on first use); ``h[name]`` is a dict of columns."""
 
     def __init__(self, base: Path, done: set[str]) -> None:
-        self.base, self.done, self._cache = base, done, {}
+        self.base, self.done, self._cache, self._fields = base, done, {}, {}
 
     def __contains__(self, name: str) -> bool:
         return name in self.done
@@ -1225,24 +1226,30 @@ class Histories:
     def fields(self, name: str, array: str) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                      np.ndarray]:
         """(reference points, cell plate ids, times, node values (times, nodes)) of one
-        array of the run's fields.xdmf."""
+        array of the run's fields.xdmf (the file is read once per run, every array)."""
         import meshio
         if name not in self.done:
             raise KeyError(f"run {name} has no completed output (not run, or it failed)")
-        with meshio.xdmf.TimeSeriesReader(str(self.base / "runs" / name / "fields.xdmf")) as r:
-            points, cells = r.read_points_cells()
-            times, values, plate = [], [], None
-            for k in range(r.num_steps):
-                t, pd, cd = r.read_data(k)
-                times.append(t)
-                values.append(np.asarray(pd[array]).ravel())
-                if plate is None and "plate" in cd:
-                    plate = np.asarray(cd["plate"][0]).ravel()
-        quads = cells[0].data
-        node_plate = np.full(len(points), -1)
-        if plate is not None:
-            node_plate[quads.ravel()] = np.repeat(plate, quads.shape[1])
-        return points, node_plate, np.array(times), np.array(values)
+        if name not in self._fields:
+            path = self.base / "runs" / name / "fields.xdmf"
+            with meshio.xdmf.TimeSeriesReader(str(path)) as r:
+                points, cells = r.read_points_cells()
+                times, values, plate = [], {}, None
+                for k in range(r.num_steps):
+                    t, pd, cd = r.read_data(k)
+                    times.append(t)
+                    for key, v in pd.items():
+                        values.setdefault(key, []).append(np.asarray(v).ravel())
+                    if plate is None and "plate" in cd:
+                        plate = np.asarray(cd["plate"][0]).ravel()
+            quads = cells[0].data
+            node_plate = np.full(len(points), -1)
+            if plate is not None:
+                node_plate[quads.ravel()] = np.repeat(plate, quads.shape[1])
+            self._fields[name] = (points, node_plate, np.array(times),
+                                  {key: np.array(v) for key, v in values.items()})
+        points, node_plate, times, values = self._fields[name]
+        return points, node_plate, times, values[array]
 
     def xy(self, name: str, column: str) -> tuple[np.ndarray, np.ndarray]:
         d = self[name]
