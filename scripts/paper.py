@@ -46,6 +46,7 @@ from typing import Callable
 import numpy as np
 from mpi4py import MPI
 
+from forms.heat import STEFAN_BOLTZMANN
 from rftc_fem import cli
 from rftc_fem.analysis import Measure, cycles, first_time, growth_rate, \
     high_frequency_fraction, lag_correlation, mean, minimum, peak, spread, window
@@ -370,6 +371,22 @@ HEAVY_HUB = ("--hub-mass", "20000", "--hub-inertia", "2000", "2000", "2000")
 for _a in HELD_ANGLES:
     RUNS[f"s712_heavy_{_a}"] = Run("satellite_array", ("--model", "rftc", "--solar-angle", _a,
                                                        *HEAVY_HUB, *T711), cost=6)
+# ... and the array starting stress-free at its own radiative balance: T_ref where the
+# absorbed flux at alpha_0 equals the emission of both faces, so that T0 does not drift
+BALANCED_ANGLES = ("45", "65", "85")
+
+
+def radiative_balance(angle_deg: float) -> float:
+    """T (K) of the array at rest whose two faces emit what its lit face absorbs at
+    incidence ``angle_deg`` (Eq. 36 with T1 = 0): alpha_m S0 cos a0 = 2 zeta sigma T^4."""
+    absorbed = TABLE1["absorptivity"] * TABLE1["S0"] * np.cos(np.radians(angle_deg))
+    return float((absorbed / (2.0 * TABLE1["emissivity"] * STEFAN_BOLTZMANN)) ** 0.25)
+
+
+for _a in BALANCED_ANGLES:
+    RUNS[f"s712_balanced_{_a}"] = Run("satellite_array", (
+        "--model", "rftc", "--solar-angle", _a,
+        "--reference-temperature", f"{radiative_balance(float(_a)):.6g}", *T711), cost=6)
 
 
 def _trend_and_held_hub(h: "Histories") -> Outcome:
@@ -407,7 +424,36 @@ def _trend_and_held_hub(h: "Histories") -> Outcome:
                      f"s: {halves})")
     sines = np.sin(np.radians(float(hi))) / np.sin(np.radians(float(lo)))
     return Outcome(f"{out.measure}; growth of the P.w amplitude at {lo} / {hi} deg: "
-                   f"{'; '.join(parts)}; sin {hi} / sin {lo} = {sines:.2g}", out.verdict)
+                   f"{'; '.join(parts)}; sin {hi} / sin {lo} = {sines:.2g}; "
+                   f"{_balanced_trend(h)}", out.verdict)
+
+
+def _balanced_trend(h: "Histories") -> str:
+    """The omega_y and P.w growth along alpha_0 with each run starting stress-free at its
+    radiative balance (runs s712_balanced_*), whether each increases beyond 2 errors a step,
+    and the sin alpha_0 law of the rays' feedback (docs/thermal.md, 'Sun tilt')."""
+    runs = [f"s712_balanced_{a}" for a in BALANCED_ANGLES]
+
+    def periods(r: str) -> str:
+        c = [cycles(*h.xy(r, "P.w"), t0, t1) for t0, t1 in ((5.0, 50.0), (50.0, None))]
+        return ("too few cycles" if any(x is None for x in c) else
+                f"P.w period {c[0].period:.3g} s then {c[1].period:.3g} s")
+
+    def rising(g: list[Measure]) -> str:
+        up = all(b.value - a.value > 2 * np.hypot(a.error, b.error) for a, b in zip(g, g[1:]))
+        return "increasing" if up else "not increasing"
+
+    wy = [h.growth(r, "hub.wy", 5.0) for r in runs]
+    w = [h.growth(r, "P.w", 5.0) for r in runs]
+    each = ", ".join(
+        f"{a}: {m} / {p} (T_ref {radiative_balance(float(a)):.4g} K, P.T0 "
+        f"{h[r]['P.T0'][-1]:.3g} K at the end, {periods(r)})"
+        for a, r, m, p in zip(BALANCED_ANGLES, runs, wy, w))
+    base = np.sin(np.radians(float(BASE["solar-angle"])))
+    sines = ", ".join(f"{np.sin(np.radians(float(a))) / base:.2g}" for a in BALANCED_ANGLES)
+    return (f"each angle starting stress-free at its radiative balance, growth of omega_y / "
+            f"P.w {each}: omega_y {rising(wy)}, P.w {rising(w)} in alpha_0; sin alpha_0 / "
+            f"sin {BASE['solar-angle']} = {sines}")
 
 
 CLAIMS.append(Claim(
@@ -416,21 +462,19 @@ CLAIMS.append(Claim(
     f"alpha_0 = {', '.join(TREND_ANGLES)} deg (Fig. 15's three and more toward grazing "
     "incidence): increasing in alpha_0, each step beyond 2 errors",
     _trend_and_held_hub,
-    reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): the growth "
-           "rate rises from 45 deg to its largest value (the measure) and falls from there "
-           "toward grazing incidence, so the paper's trend holds only below that angle. The "
-           "fall does not need the free hub: over 5-50 s the P.w amplitude grows at 85 deg at "
-           "0.8-1 times its 65 deg rate on every hub (free, 10x heavier, held at rest: runs "
-           "s712_heavy_*, s712_held_*), and over 50-100 s its growth at 85 deg falls on "
-           "every hub, while at 65 deg it keeps its rate (the halves in the measure). At "
-           "85 deg T0 falls through the run (the absorbed flux is below the emission at "
-           "T_ref) and the period lengthens by 5-6 % from the first half to the second on "
-           "every hub. The cycle fit takes one period per window: over the whole run it "
-           "lowers the free satellite's last amplitudes at 85 deg against the fit with the "
-           "second half's period (the last 3 cycles in the measure), which is why its ratio "
-           "had seemed to single out the free hub. The feedback of the rays on a tilted face scales as "
-           "sin alpha_0 (docs/thermal.md, 'Sun tilt'), which predicts a slight rise; what "
-           "stops the growth near grazing incidence after about 50 s is not settled"))
+    reason="measured on the 100 s runs (scripts/paper.py --only s711_rftc s712): with Table "
+           "1's T_r = 273 K for every angle the growth rises from 45 deg to its largest value "
+           "(the measure) and falls from there toward grazing incidence, so the paper's trend "
+           "holds only below that angle. The cause is the mean temperature: every run starts "
+           "stress-free at 273 K, which is the radiative balance near 65 deg only (274.5 K); at "
+           "85 deg the lit face absorbs less than both faces emit, T0 falls by 54 K over the "
+           "run, the period lengthens by 5-6 % from the first half to the second and the "
+           "growth stops after about 50 s, on every hub (free, 10x heavier, held at rest: runs "
+           "s712_heavy_*, s712_held_*, the halves in the measure). Started stress-free at its "
+           "own radiative balance (runs s712_balanced_*) each angle keeps T0 within a few "
+           "kelvin and its period, and the growth increases with alpha_0 at 45, 65 and 85 deg "
+           "as sin alpha_0, the feedback of the rays on a tilted face (docs/thermal.md, 'Sun "
+           "tilt'): the paper's trend, under a condition the paper does not state"))
 CLAIMS.append(Claim(
     "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
     "coefficient k/(rho c)), the thermally induced vibration also weakens",
@@ -1352,16 +1396,19 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
     run_walls = [r["wall_time_s"] for r in records if r.get("wall_time_s") is not None]
     made = (f"({sum(not r['reused'] for r in records)} runs made, "
             f"{sum(r['reused'] for r in records)} reused)")
-    if wall is not None and not partial:
+    # the whole pipeline's time is the measurement of the speed aim: only a pipeline that made
+    # every run replaces it; a redraw, a partial pipeline or one that reused runs keeps it
+    if wall is not None and not partial and not any(r["reused"] for r in records):
         timing = (f"Wall time of the whole pipeline: {wall:.0f} s on {os.cpu_count()} cores "
                   f"{made}.")
     else:
-        last = base / "paper.md"        # the last whole pipeline's time, kept over a redraw
+        last = base / "paper.md"
         kept = re.search(r"Wall time of the whole pipeline: [^)]*\)\.",
                          last.read_text() if last.is_file() else "")
         stale = sum(not r.get("current", True) for r in records)  # made here: current
         timing = (f"{kept.group(0)} " if kept else "") + (
-                  f"A partial pipeline (`--only`): {wall:.0f} s {made}." if wall is not None
+                  f"{'A partial pipeline (`--only`)' if partial else 'This pipeline'}: "
+                  f"{wall:.0f} s {made}." if wall is not None
                   else f"Report redrawn from the runs already there (`--report-only`): "
                   f"{len(records) - stale} of {len(records)} runs were made by the code here, "
                   f"{stale} by other code. The runs' own wall times add up to "

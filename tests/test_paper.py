@@ -73,7 +73,8 @@ def test_report_only_names_runs_made_by_other_code(paper, tmp_path, monkeypatch)
 @pytest.mark.serial
 def test_partial_pipeline_reports_itself_and_keeps_the_whole_time(paper, tmp_path,
                                                                   monkeypatch):
-    """--only: the runs made in this call, the last whole pipeline's wall time kept."""
+    """--only, or a pipeline that reused runs: the runs made in this call, the last whole
+    pipeline's wall time kept; one that made every run replaces it."""
     run = paper.Run("checks/verification", ("clamped-plate", "--nx", "2", "--ny", "2"))
     monkeypatch.setitem(paper.RUNS, "v", run)
     made = paper.execute("v", run, tmp_path, quick=False)
@@ -82,6 +83,15 @@ def test_partial_pipeline_reports_itself_and_keeps_the_whole_time(paper, tmp_pat
     text = paper.report(tmp_path, [made], [], {}, 5.0, quick=False, partial=True)
     assert "Wall time of the whole pipeline: 99 s on 2 cores (1 runs made, 0 reused)." in text
     assert "A partial pipeline (`--only`): 5 s (1 runs made, 0 reused)." in text
+
+    # a whole pipeline that reused a run did not measure the whole: it keeps the time too
+    again = paper.existing("v", run, tmp_path, quick=False)
+    text = paper.report(tmp_path, [again], [], {}, 3.0, quick=False)
+    assert "Wall time of the whole pipeline: 99 s on 2 cores (1 runs made, 0 reused)." in text
+    assert "This pipeline: 3 s (0 runs made, 1 reused)." in text
+    text = paper.report(tmp_path, [made], [], {}, 7.0, quick=False)
+    assert text.count("Wall time of the whole pipeline") == 1
+    assert "Wall time of the whole pipeline: 7 s on" in text
 
 
 def test_source_code_ignores_documentation_not_code(paper, tmp_path):
