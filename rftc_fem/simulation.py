@@ -339,9 +339,11 @@ class Simulation:
         try:
             while t_end - t > 1e-9 * dt:
                 h_step = min(h, t_end - t)
-                if tolerance is not None and h_step > max(self.next_step(), dt_min):
-                    h_step = max(self.next_step(), dt_min)
-                    st.forecast_steps += 1
+                if tolerance is not None:
+                    forecast = max(self.next_step(), dt_min)
+                    if h_step > forecast:
+                        h_step = forecast
+                        st.forecast_steps += 1
                 if t_end - (t + h_step) < 1e-6 * h_step:  # no sliver of a last step
                     h_step = t_end - t
                 for it in self.integrators:

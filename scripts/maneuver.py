@@ -79,7 +79,7 @@ def from_command_line() -> dict:
 
     def omega_error(d: dict[str, np.ndarray]) -> dict:
         """|omega_y - Eq. (54)| while the rotation is prescribed."""
-        held = d["t"] <= t_b if args.after_t_b == "release" else np.ones(len(d["t"]), bool)
+        held = d["t"] <= (t_b if args.after_t_b == "release" else np.inf)
         ref = np.array([maneuver_rate(t, t_b, t_s, omega_s=w_s) for t in d["t"][held]])
         err = np.abs(d["hub.wy"][held] - ref)[1:]
         return {"omega_y_max_error": float(err.max(initial=0.0))}
