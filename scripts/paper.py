@@ -472,9 +472,10 @@ CLAIMS.append(Claim(
            "growth stops after about 50 s, on every hub (free, 10x heavier, held at rest: runs "
            "s712_heavy_*, s712_held_*, the halves in the measure). Started stress-free at its "
            "own radiative balance (runs s712_balanced_*) each angle keeps T0 within a few "
-           "kelvin and its period, and the growth increases with alpha_0 at 45, 65 and 85 deg "
-           "as sin alpha_0, the feedback of the rays on a tilted face (docs/thermal.md, 'Sun "
-           "tilt'): the paper's trend, under a condition the paper does not state"))
+           "kelvin and its period, and the P.w growth increases with alpha_0 at 45, 65 and 85 "
+           "deg as sin alpha_0, the feedback of the rays on a tilted face (docs/thermal.md, "
+           "'Sun tilt'; the omega_y growth in the same order, its last step within 2 errors): "
+           "the paper's trend, under a condition the paper does not state"))
 CLAIMS.append(Claim(
     "7.1.2-c", "Sec. 7.1.2, Fig. 15b", "due to the decrease of c (the increase of the thermal "
     "coefficient k/(rho c)), the thermally induced vibration also weakens",
