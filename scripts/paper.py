@@ -331,6 +331,14 @@ FIGURES.append(Figure("fig15_sweeps", "Fig. 15: omega_y of the hub for the three
     for name, values in SWEEPS.items())))
 
 
+def monotonic(ms: list[Measure], expect: str) -> bool:
+    """Whether each step of ``ms`` goes the ``expect`` way ('increasing'/'decreasing') by more
+    than 2 errors (the errors of the two ends combined)."""
+    sign = 1.0 if expect == "increasing" else -1.0
+    return all(sign * (b.value - a.value) > 2 * np.hypot(a.error, b.error)
+               for a, b in zip(ms, ms[1:]))
+
+
 def _sweep(name: str, measure: str, expect: str, values: tuple[str, ...] | None = None):
     """Claim on the trend of the mean of w_P or the growth of omega_y along a sweep (its
     Fig. 15 values, or ``values``); expect 'decreasing'/'increasing' in the swept value."""
@@ -345,9 +353,7 @@ def _sweep(name: str, measure: str, expect: str, values: tuple[str, ...] | None 
                 ms.append(h.growth(r, "hub.wy", 5.0))
         if measure == "mean":           # "the average deflection": its size
             ms = [Measure(abs(m.value), m.error) for m in ms]
-        diffs = [(b.value - a.value, np.hypot(a.error, b.error)) for a, b in zip(ms, ms[1:])]
-        sign = 1.0 if expect == "increasing" else -1.0
-        shown = all(sign * d > 2 * e for d, e in diffs)
+        shown = monotonic(ms, expect)
         text = ", ".join(f"{v}: {m}" for v, m in zip(vals, ms))
         top = int(np.argmax([m.value for m in ms]))
         return Outcome(f"{text} (largest at {vals[top]})", verdict(shown))
@@ -440,8 +446,7 @@ def _balanced_trend(h: "Histories") -> str:
                 f"P.w period {c[0].period:.3g} s then {c[1].period:.3g} s")
 
     def rising(g: list[Measure]) -> str:
-        up = all(b.value - a.value > 2 * np.hypot(a.error, b.error) for a, b in zip(g, g[1:]))
-        return "increasing" if up else "not increasing"
+        return "increasing" if monotonic(g, "increasing") else "not increasing"
 
     wy = [h.growth(r, "hub.wy", 5.0) for r in runs]
     w = [h.growth(r, "P.w", 5.0) for r in runs]
