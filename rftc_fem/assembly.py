@@ -100,6 +100,8 @@ class MonolithicSystem:
         self._xf = compat.create_vector_block(self.F)
         self._sizes = [u.function_space.dofmap.index_map.size_local *
                        u.function_space.dofmap.index_map_bs for u in self.unknowns]
+        # without Dirichlet conditions the residual needs no lifting: one vector per field
+        self._parts = None if self.bcs else [compat.create_vector(Fi) for Fi in self.F]
         if self.terms:
             self._border()
 
@@ -252,20 +254,26 @@ class MonolithicSystem:
     def residual(self, snes, x: PETSc.Vec, b: PETSc.Vec) -> None:
         """SNES function callback: b = F(x), BC rows = x - g."""
         with common.Timer("~rftc: assemble residual"):
-            # x is read only inside SNES (PETSc >= 3.20 locks it): its ghosted copy _xf
-            # carries the lifting's x0
             self.scatter(x)
-            self._gather_fields(self._xf)
-            self._xf.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-            if not self.terms:
-                compat.assemble_vector_block(b, self.F, self.J, self.bcs, x0=self._xf,
+            if self._parts is not None:
+                if self.terms:
+                    b.zeroEntries()     # the global unknowns' rows, added to below
+                compat.assemble_vector_fields(b, self.F, self._parts)
+            else:
+                # x is read only inside SNES (PETSc >= 3.20 locks it): its ghosted copy _xf
+                # carries the lifting's x0
+                self._gather_fields(self._xf)
+                self._xf.ghostUpdate(addv=PETSc.InsertMode.INSERT,
+                                     mode=PETSc.ScatterMode.FORWARD)
+                fields = self._bf if self.terms else b
+                compat.assemble_vector_block(fields, self.F, self.J, self.bcs, x0=self._xf,
                                              scale=-1.0)
+                if self.terms:
+                    b.zeroEntries()
+                    n = sum(self._sizes)
+                    b.getArray(readonly=False)[:n] = self._bf.getArray(readonly=True)[:n]
+            if not self.terms:
                 return
-            compat.assemble_vector_block(self._bf, self.F, self.J, self.bcs, x0=self._xf,
-                                         scale=-1.0)
-            b.zeroEntries()
-            n = sum(self._sizes)
-            b.getArray(readonly=False)[:n] = self._bf.getArray(readonly=True)[:n]
             for term in self.terms:
                 rows, _ = term.contribute(jacobian=False)
                 for idx, vals in rows:

@@ -283,6 +283,11 @@ def create_vector_block(L):
     return _petsc.create_vector_block(L)
 
 
+def create_vector(L):
+    """Ghosted PETSc vector of one compiled linear form's space."""
+    return _petsc.create_vector(L)
+
+
 def assemble_vector_block(b, L, J, bcs, x0, scale: float) -> None:
     """b <- L with lifting and BC rows set to scale*(g - x0) (block layout); b zeroed first."""
     with b.localForm() as bl:
@@ -291,6 +296,20 @@ def assemble_vector_block(b, L, J, bcs, x0, scale: float) -> None:
         _petsc.assemble_vector_block(b, L, J, bcs=bcs, x0=x0, scale=scale)
     else:
         _petsc.assemble_vector_block(b, L, J, bcs=bcs, x0=x0, alpha=scale)
+
+
+def assemble_vector_fields(b, L, parts) -> None:
+    """b <- L (block layout) without Dirichlet conditions: each form into its ghosted vector
+    of ``parts`` (ghosts accumulated), its owned values copied into b in turn. The same
+    numbers as :func:`assemble_vector_block` with no BCs, without its lifting, which packs
+    the coefficients of every Jacobian block only to add nothing."""
+    arr = b.getArray(readonly=False)
+    offset = 0
+    for form, part in zip(L, parts):
+        assemble_vector(form, part)
+        n = part.getLocalSize()
+        arr[offset:offset + n] = part.getArray(readonly=True)
+        offset += n
 
 
 def assemble_matrix_block(A, J, bcs, final: bool = True) -> None:
