@@ -702,6 +702,19 @@ class _STSPair(_PairBase):
         d = np.maximum(np.maximum(lo[None] - x, x - hi[None]), 0.0)
         return np.sqrt(np.einsum("pck,pck->pc", d, d))
 
+    @staticmethod
+    def _all_beyond(r_s: np.ndarray, qm_all: np.ndarray, margin: float) -> bool:
+        """True if no point lies within ``margin`` of any master cell's control-net box, by a
+        bound that needs no box: the box of _box_distance spans at most the net's radius rho
+        about its centroid along each of its axes, so it lies in the ball of radius
+        sqrt(3) rho (a margin of 1e-9 of the sizes covers round-off)."""
+        net = law_forms.control_net(qm_all)
+        c = net.sum(axis=1) * (1.0 / 16.0)
+        rho = np.sqrt(((net - c[:, None]) ** 2).sum(axis=2)).max(axis=1)
+        d = r_s[:, None] - c[None]
+        gap = np.sqrt((d * d).sum(axis=2)) - np.sqrt(3.0) * rho[None]
+        return bool(np.all(gap > margin + 1e-9 * (margin + rho.max(initial=0.0))))
+
     def _distances(self, config) -> np.ndarray:
         return self._box_distance(self.slave_points(config[0]), config[1])
 
@@ -736,6 +749,8 @@ class _STSPair(_PairBase):
         """Pairs that came within the margin during the step join the candidates (the motion
         exceeded the estimate): their points get the history the search at the start of the
         step would have given them, and the pattern grows."""
+        if self._all_beyond(r_s, qm_all, self.margin):
+            return
         new = np.setdiff1d(self._keys(self._box_distance(r_s, qm_all), self.margin), self.cand,
                            assume_unique=True)
         if not len(new):

@@ -318,20 +318,39 @@ class ShadowCaster:
 
 
 def _pairs(rec: np.ndarray, occ: np.ndarray, rid: np.ndarray, owner: np.ndarray,
-           chunk: int = 1 << 20) -> tuple[np.ndarray, np.ndarray]:
+           group: tuple[int, int] = (8, 4)) -> tuple[np.ndarray, np.ndarray]:
     """(receiver, occluder) triangle pairs whose bounding boxes in the plane overlap, with the
-    occluder not below the receiver and not the receiver's own plate, in row-major order."""
+    occluder not below the receiver and not the receiver's own plate, in row-major order.
+
+    The boxes are tested first between groups of ``group`` consecutive triangles (a cell's
+    footprints, a cell's fan), then member by member within the groups that pass: a group's
+    box holds its members', so no pair is lost."""
+    if not len(rec) or not len(occ):
+        return np.zeros(0, int), np.zeros(0, int)
     rlo, rhi = rec.min(axis=1), rec.max(axis=1)
     olo, ohi = occ.min(axis=1), occ.max(axis=1)
-    step = max(1, chunk // max(len(occ), 1))
-    out_i, out_j = [], []
-    for s in range(0, len(rec), step):
-        lo, hi = rlo[s:s + step, None], rhi[s:s + step, None]
-        near = np.all((olo[None, :, :2] <= hi[..., :2]) & (ohi[None, :, :2] >= lo[..., :2]),
-                      axis=2) & (ohi[None, :, 2] >= lo[..., 2])
-        near &= owner[None, :] != rid[s:s + step, None]
-        i, j = np.nonzero(near)
-        out_i.append(i + s)
-        out_j.append(j)
-    return (np.concatenate(out_i) if out_i else np.zeros(0, int),
-            np.concatenate(out_j) if out_j else np.zeros(0, int))
+
+    def near(lo, hi, olo, ohi):
+        return (np.all((olo[..., :2] <= hi[..., :2]) & (ohi[..., :2] >= lo[..., :2]), axis=-1)
+                & (ohi[..., 2] >= lo[..., 2]))
+
+    def grouped(lo, hi, who, g, mixed):
+        """Boxes of the groups, and their plate (``mixed`` if not one)."""
+        pad = -len(lo) % g
+        lo, hi, who = (np.concatenate([x, np.repeat(x[-1:], pad, axis=0)]) for x in (lo, hi, who))
+        who = who.reshape(-1, g)
+        one = np.where(np.all(who == who[:, :1], axis=1), who[:, 0], mixed)
+        return lo.reshape(-1, g, 3).min(axis=1), hi.reshape(-1, g, 3).max(axis=1), one
+
+    (gr, go) = group
+    rglo, rghi, rgid = grouped(rlo, rhi, rid, gr, -1)
+    oglo, oghi, ogid = grouped(olo, ohi, owner, go, -2)
+    a, b = np.nonzero(near(rglo[:, None], rghi[:, None], oglo[None], oghi[None])
+                      & (ogid[None] != rgid[:, None]))
+    i = (a[:, None, None] * gr + np.arange(gr)[None, :, None]).repeat(go, axis=2).ravel()
+    j = (b[:, None, None] * go + np.arange(go)[None, None, :]).repeat(gr, axis=1).ravel()
+    keep = (i < len(rec)) & (j < len(occ))
+    i, j = i[keep], j[keep]
+    keep = near(rlo[i], rhi[i], olo[j], ohi[j]) & (owner[j] != rid[i])
+    order = np.argsort(i[keep] * len(occ) + j[keep], kind="stable")
+    return i[keep][order], j[keep][order]

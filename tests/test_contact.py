@@ -18,7 +18,7 @@ from forms.contact import ContactLaw, bfs_basis, control_net
 from forms.plate import gravity_work
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
-from rftc_fem.contact import Contact, ContactPair, RigidSurface
+from rftc_fem.contact import Contact, ContactPair, RigidSurface, _STSPair
 from rftc_fem.joints import RigidBodyTerm
 from rftc_fem.newton import NewtonSolver
 from rftc_fem.plate import Plate, rectangle
@@ -281,6 +281,29 @@ def test_control_net_bounds_the_patch():
     assert np.abs(r_bern - r_herm).max() < 1e-12
     lo, hi = net.min(axis=(1, 2)), net.max(axis=(1, 2))
     assert np.all((r_herm >= lo[:, None] - 1e-12) & (r_herm <= hi[:, None] + 1e-12))
+
+
+def test_far_points_bound_never_claims_a_point_within_the_margin():
+    """The quick test that lets the candidate growth skip its box distances: for points at
+    a cell box's exact distance d (margin d) it must say 'not all beyond', and for points
+    farther than sqrt(3) x the net's radius plus the margin from the net's centroid, 'all
+    beyond' (its bound: the box lies in that ball)."""
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=(6, 16, 3)) * [1.0, 1.0, 0.05]     # flattish cells, random twists
+    pts = rng.normal(size=(200, 3)) * 3.0
+    d = _STSPair._box_distance(pts, q)
+    for p in range(0, 200, 7):
+        for k in range(6):
+            assert not _STSPair._all_beyond(pts[p:p + 1], q[k:k + 1], d[p, k] * (1 + 1e-12))
+    net = control_net(q)
+    c = net.mean(axis=1)
+    rho = np.linalg.norm(net - c[:, None], axis=2).max(axis=1)
+    reach = np.linalg.norm(pts[:, None] - c[None], axis=2) - np.sqrt(3.0) * rho[None]
+    margin = 0.01
+    far = np.all(reach > 1.001 * margin + 1e-6, axis=1)
+    assert far.any() and not far.all()
+    assert _STSPair._all_beyond(pts[far], q, margin)
+    assert np.all(d[far] > margin) and np.all(reach <= d + 1e-12)
 
 
 # -- a plate resting on a rigid plane ----------------------------------------------------

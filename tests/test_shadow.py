@@ -24,7 +24,7 @@ from rftc_fem import compat
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.rigid import RigidBody
 from rftc_fem.script_runs import child_env
-from rftc_fem.shadow import ShadowCaster, box_triangles, polygon_area, shadowed_areas
+from rftc_fem.shadow import ShadowCaster, _pairs, box_triangles, polygon_area, shadowed_areas
 from rftc_fem.thermal import Sun, ThermalPlate
 
 MAT = PlateMaterial(E=1e9, nu=0.3, rho=10.0, thickness=0.01)
@@ -140,6 +140,26 @@ def test_shadowed_areas_kernel():
            lift(half, lambda t: np.ones(3)), lift(big, lambda t: t[:, 0] - 0.5)]
     got = shadowed_areas(np.repeat(rec[None], len(occ), axis=0), np.array(occ))
     assert got == pytest.approx([0.5, 0.0, 0.5 - 0.125, 0.125], abs=1e-14)
+
+
+def test_pair_search_finds_the_pairs_of_a_test_of_every_pair():
+    """The grouped box test returns exactly the pairs that testing every receiver against
+    every occluder finds, in row-major order, also with groups cut short at the end and
+    groups that mix plates."""
+    rng = np.random.default_rng(5)
+    rec = rng.random((61, 3, 3)) * [1.0, 1.0, 0.3] + rng.random((61, 1, 3)) * [3.0, 1.0, 0.2]
+    occ = rng.random((29, 3, 3)) * [1.0, 1.0, 0.3] + rng.random((29, 1, 3)) * [3.0, 1.0, 0.2]
+    rid = np.repeat([0, 1, 2], [20, 25, 16])
+    owner = np.repeat([0, 1, 2, 3], [5, 9, 7, 8])
+    want = [(i, j) for i in range(len(rec)) for j in range(len(occ))
+            if owner[j] != rid[i]
+            and np.all(occ[j, :, :2].min(axis=0) <= rec[i, :, :2].max(axis=0))
+            and np.all(occ[j, :, :2].max(axis=0) >= rec[i, :, :2].min(axis=0))
+            and occ[j, :, 2].max() >= rec[i, :, 2].min()]
+    assert len(want) > 20
+    for group in ((8, 4), (1, 1), (7, 3)):
+        i, j = _pairs(rec, occ, rid, owner, group)
+        assert list(zip(i.tolist(), j.tolist())) == want
 
 
 def test_box_faces_toward_the_sun_cover_its_projection_once():
