@@ -21,7 +21,12 @@
 # python scripts/bench/bench_commits.py c171333 . --scene contact --repeat 2    # vs this checkout
 # python scripts/bench/bench_commits.py c171333 . --scene contact --quick       # < 3 min
 # python scripts/bench/bench_commits.py A B --scene "mine=scripts/checks/spin_up.py --quick"
+# python scripts/bench/bench_commits.py A . --scene "held=scripts/deploy_array.py --t-end 118 --restart CK"
 # ```
+#
+# A scene may continue from a checkpoint (`--restart CK`, e.g. CK = OUT/checkpoint of
+# `scripts/deploy_array.py --t-end 108 --checkpoint-every 500 --out OUT`): both commits then
+# start from the same state, and the steps, iterations and parts count from it.
 #
 # A scene is a name from SCENES or "name=script args..." (run from the worktree's root with
 # --out and --no-progress added; a script under scripts/ is looked for where that commit has
@@ -38,6 +43,7 @@ import json
 import os
 import resource
 import shlex
+import shutil
 import statistics
 import subprocess
 import sys
@@ -171,11 +177,13 @@ def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
         argv += ["--table1", json.dumps(TABLE1)]
     else:
         argv[1] = script_in(tree, argv[1])
+    shutil.rmtree(out, ignore_errors=True)  # a rerun with the same --work starts afresh
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(argv)} failed in {tree}:\n{proc.stderr[-3000:]}")
+        said = (proc.stderr.strip() or proc.stdout.strip())[-3000:]
+        raise RuntimeError(f"{' '.join(argv)} failed in {tree}:\n{said}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return json.loads((out / "summary.json").read_text()), cpu
 
@@ -204,9 +212,22 @@ def probe_difference(a: Path, b: Path) -> tuple[float, float, str]:
     return worst
 
 
+def steps_run(s: dict) -> int:
+    """Steps this run took (a run restarted from a checkpoint counts from it)."""
+    return s["steps"] - s.get("restart", {}).get("step", 0)
+
+
+def its_per_step(s: dict) -> float:
+    """Newton iterations per step of this run (the totals of a restart include the
+    checkpoint's; its step_cost does not)."""
+    if "newton_iterations_per_step" in s.get("step_cost", {}):
+        return s["step_cost"]["newton_iterations_per_step"]
+    return s["newton_iterations"] / s["steps"]
+
+
 def part_ms(s: dict) -> dict:
     """ms per step in each of PARTS (summary.json's timings_rank0) and per LU."""
-    steps, t = max(s["steps"], 1), s["timings_rank0"]
+    steps, t = max(steps_run(s), 1), s["timings_rank0"]
     row = {f"{k}_ms": 1e3 * t.get(k, {}).get("time_s", 0.0) / steps for k in PARTS}
     lu = t.get("factorization", {})
     row["lu_each_ms"] = 1e3 * lu.get("time_s", 0.0) / lu["count"] if lu.get("count") else 0.0
@@ -246,10 +267,11 @@ def main() -> None:
     for scene, cmd in scenes.items():
         short = {}  # CPU seconds and steps of a 2-step run: the start-up to subtract
         for label, (sha, tree) in trees.items():  # compile the forms, untimed
-            run(args.python, tree, cmd, args.work / "runs" / scene / f"{label}-warmup")
-            s, cpu = run(args.python, tree, f"{cmd} --t-end {SHORT_T_END}",
+            s, _ = run(args.python, tree, cmd, args.work / "runs" / scene / f"{label}-warmup")
+            t_short = s.get("restart", {}).get("t", 0.0) + SHORT_T_END
+            s, cpu = run(args.python, tree, f"{cmd} --t-end {t_short!r}",
                          args.work / "runs" / scene / f"{label}-short")
-            short[label] = (cpu, s["steps"])
+            short[label] = (cpu, steps_run(s))
         times = {"A": [], "B": []}
         cpus = {"A": [], "B": []}
         last = {}
@@ -258,19 +280,19 @@ def main() -> None:
                 sha, tree = trees[label]
                 out = args.work / "runs" / scene / f"{label}-{r}"
                 s, cpu = run(args.python, tree, cmd, out)
-                ms = 1e3 * s["wall_time_s"] / s["steps"]
+                ms = 1e3 * s["wall_time_s"] / steps_run(s)
                 cost = s.get("step_cost", {})
                 times[label].append(ms)
-                cpu_ms = 1e3 * (cpu - short[label][0]) / (s["steps"] - short[label][1])
+                cpu_ms = 1e3 * (cpu - short[label][0]) / (steps_run(s) - short[label][1])
                 cpus[label].append(cpu_ms)
                 last[label] = out
                 rows.append({"scene": scene, "commit": label, "sha": sha[:10], "repeat": r,
-                             "status": s["status"], "steps": s["steps"],
+                             "status": s["status"], "steps": steps_run(s),
                              "wall_time_s": s["wall_time_s"], "ms_per_step": ms,
                              "process_cpu_s": cpu, "cpu_ms_per_step": cpu_ms,
-                             "newton_its_per_step": s["newton_iterations"] / s["steps"],
+                             "newton_its_per_step": its_per_step(s),
                              "jacobians_per_step": s["timings_rank0"].get(
-                                 "factorization", {}).get("count", 0) / s["steps"],
+                                 "factorization", {}).get("count", 0) / steps_run(s),
                              "floor_ms": 1e3 * cost["floor_s"] if "floor_s" in cost else None,
                              "floor_ratio": cost.get("floor_ratio"),
                              **part_ms(s), "stored": s.get("stored"),
