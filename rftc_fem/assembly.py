@@ -12,11 +12,11 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 import ufl
-from dolfinx import common, fem
+from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from . import compat
+from . import compat, profiling
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +74,7 @@ class MonolithicSystem:
         self.unknowns = list(unknowns)
         self.bcs = list(bcs or [])
         opts = dict(form_options or {})
-        with common.Timer("~rftc: compile forms"):
+        with profiling.timed("compile_forms"):
             self.F = [compat.form(Fi, opts) for Fi in residuals]
             J = []
             for Fi in residuals:
@@ -253,7 +253,7 @@ class MonolithicSystem:
     # -- SNES callbacks -----------------------------------------------------------------
     def residual(self, snes, x: PETSc.Vec, b: PETSc.Vec) -> None:
         """SNES function callback: b = F(x), BC rows = x - g."""
-        with common.Timer("~rftc: assemble residual"):
+        with profiling.timed("assemble_residual"):
             self.scatter(x)
             if self._parts is not None:
                 if self.terms:
@@ -295,7 +295,7 @@ class MonolithicSystem:
     def jacobian(self, snes, x: PETSc.Vec, A: PETSc.Mat, P: PETSc.Mat) -> None:
         """SNES Jacobian callback: exact block Jacobian, identity on BC rows. If the terms'
         pattern changed, the Jacobian goes into the new ``self.A`` in place of ``A``/``P``."""
-        with common.Timer("~rftc: assemble jacobian"):
+        with profiling.timed("assemble_jacobian"):
             self.scatter(x)
             # the terms first: evaluating them may change their pattern (contact)
             blocks = [b for term in self.terms for b in term.contribute(jacobian=True)[1]]
@@ -303,7 +303,7 @@ class MonolithicSystem:
                 old = self.A.handle    # SNES passes new Python wrappers of its Mat
                 self._build_matrix()
                 A, P = (self.A if M.handle == old else M for M in (A, P))
-            with common.Timer("~rftc: jacobian kernels"):  # DOLFINx's share (profiling.py)
+            with profiling.timed("jacobian_kernels"):  # DOLFINx's share (profiling.py)
                 if self._single:
                     compat.assemble_matrix_into(P, self.J[0][0], self.bcs)
                 else:

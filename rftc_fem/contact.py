@@ -21,13 +21,13 @@ from dataclasses import dataclass, fields
 from typing import Callable, Sequence
 
 import numpy as np
-from dolfinx import common, fem
+from dolfinx import fem
 from mpi4py import MPI
 
 from forms import contact as law_forms
 from forms.contact import ContactLaw
 
-from . import compat
+from . import compat, profiling
 from .joints import RigidBodyTerm
 from .plate import Plate
 
@@ -279,7 +279,7 @@ class Contact:
 
     def contribute(self, jacobian: bool):
         rows, blocks = [], []
-        with common.Timer("~rftc: contact"):
+        with profiling.timed("contact"):
             for pair in self._pairs:
                 state, r, b = pair.evaluate(jacobian)
                 pair.trial = state

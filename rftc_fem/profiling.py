@@ -1,6 +1,8 @@
-"""Where a run's time goes: rftc timers (DOLFINx ``common.Timer``) and PETSc log events.
+"""Where a run's time goes: rftc timers (``timed``) and PETSc log events.
 
-``start()`` turns PETSc's event log on (cheap; ``run_scene`` calls it);
+``with timed(part):`` adds a block's wall time to ``part`` (about 1 us a block; DOLFINx's
+``common.Timer`` costs about 30, some 20 times a step); ``start()`` turns PETSc's event
+log on (cheap; ``run_scene`` calls it);
 ``breakdown()`` returns, per part, the wall time and the call count of this rank:
 
 - ``newton``: all Newton solves (everything below happens inside it, except output),
@@ -15,15 +17,34 @@ A part a scene does not have is absent (count 0): no contact pairs, no contact w
 """
 from __future__ import annotations
 
-from dolfinx import common
+from time import perf_counter
+
 from petsc4py import PETSc
 
-TIMERS = {"newton": "~rftc: newton", "assemble_residual": "~rftc: assemble residual",
-          "assemble_jacobian": "~rftc: assemble jacobian",
-          "jacobian_kernels": "~rftc: jacobian kernels", "contact": "~rftc: contact",
-          "shadow": "~rftc: shadow", "output": "~rftc: output",
-          "compile_forms": "~rftc: compile forms"}
+TIMERS = ("newton", "assemble_residual", "assemble_jacobian", "jacobian_kernels", "contact",
+          "shadow", "output", "compile_forms")
 EVENTS = {"factorization": "PCSetUp", "back_solve": "PCApply"}
+_TOTALS: dict[str, list] = {}     # part -> [wall seconds, calls] in this process
+
+
+class timed:
+    """Context manager: the block's wall time and one call go to ``part`` (one of TIMERS)."""
+
+    __slots__ = ("_q", "_t0")
+
+    def __init__(self, part: str) -> None:
+        if part not in TIMERS:
+            raise ValueError(f"unknown timer part {part!r} (one of {', '.join(TIMERS)})")
+        self._q = _TOTALS.setdefault(part, [0.0, 0])
+
+    def __enter__(self) -> "timed":
+        self._t0 = perf_counter()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        q = self._q
+        q[0] += perf_counter() - self._t0
+        q[1] += 1
 
 
 def start() -> None:
@@ -34,11 +55,8 @@ def start() -> None:
 def breakdown() -> dict:
     """{part: {"time_s": wall seconds, "count": calls}} of this rank, parts that ran."""
     out = {}
-    for part, name in TIMERS.items():
-        try:
-            count, wall, *_ = common.timing(name)
-        except RuntimeError:  # never started in this process
-            continue
+    for part in TIMERS:
+        wall, count = _TOTALS.get(part, (0.0, 0))
         if count:
             out[part] = {"time_s": float(wall), "count": int(count)}
     for part, name in EVENTS.items():

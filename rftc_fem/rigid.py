@@ -57,8 +57,12 @@ class CardanFrame:
         return [elementary(ax, th) for ax, th in zip(self.axes, theta)]
 
     def matrix(self, theta) -> np.ndarray:
-        R = self.rotations(theta)
-        return R[0][0] @ R[1][0] @ R[2][0]
+        """A(theta) alone (the derivatives of :meth:`rotations` left out, same numbers)."""
+        R = []
+        for ax, th in zip(self.axes, theta):
+            P, Q, K = _AXIS_MATRICES[ax]
+            R.append(P + np.cos(th) * Q + np.sin(th) * K)
+        return R[0] @ R[1] @ R[2]
 
     def first_derivatives(self, theta) -> np.ndarray:
         """dA[k] = dA/dtheta_k (3, 3, 3)."""

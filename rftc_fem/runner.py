@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-from dolfinx import common
 from mpi4py import MPI
 from tqdm import tqdm
 
@@ -189,7 +188,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
         stateful["output"] = state
 
     def record(t: float) -> None:
-        with common.Timer("~rftc: output"):
+        with profiling.timed("output"):
             csv.write(t, _row(output.sample(), output.probe_names))
             if fields is not None and counter["n"] % write_every == 0:
                 fields.write(t)
@@ -202,7 +201,7 @@ def run_scene(scene: str, sim: Simulation, output: SceneOutput, out: Path, stepp
     def after(t: float) -> None:
         record(t)
         if ckwriter is not None and ckwriter.due(sim.stats.steps):
-            with common.Timer("~rftc: output"):
+            with profiling.timed("output"):
                 ckwriter.write(stateful, t, sim.stats.steps, {
                     "restarts": restarts, "wall_time_s": wall0 + time.perf_counter() - start})
 

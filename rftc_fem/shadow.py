@@ -48,11 +48,11 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from dolfinx import common, fem
+from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from . import compat
+from . import compat, profiling
 from .elements import vertex_dofs
 
 MAX_CHANGE = 0.04   # largest change of c_s at a node in one adaptive step
@@ -294,7 +294,7 @@ class ShadowCaster:
 
     def update(self) -> None:
         """Recompute c_s on every plate (collective)."""
-        with common.Timer("~rftc: shadow"):
+        with profiling.timed("shadow"):
             occ = self._panel_occluders() + [
                 box_triangles(b.q[:3], b.rotation(), lo, hi, -self.s) @ self.frame.T
                 for b, lo, hi in self.boxes]

@@ -45,10 +45,10 @@ from typing import Callable, Sequence
 Hook = Callable[[float], None]
 
 import numpy as np
-from dolfinx import common
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from . import profiling
 from .assembly import MonolithicSystem
 from .integrators import (AlphaArrays, GeneralizedAlpha, ThetaMethod, Tolerance,
                           check_predictor)
@@ -356,7 +356,7 @@ class Simulation:
                 for newton in self.stages:
                     STOP.solving = True
                     try:
-                        with common.Timer("~rftc: newton"):
+                        with profiling.timed("newton"):
                             rep = newton.solve()
                     finally:
                         STOP.solving = False
