@@ -11,8 +11,9 @@
 # and Jacobians per step, and the largest difference of the probe histories of the last
 # pair (absolute, and relative to the column's largest |value|). A second table gives, per
 # commit, the fastest run's ms per step in contact (search, projection, law, Jacobian
-# blocks), LU factorization (PETSc PCSetUp; also per LU) and the assemblies, and for the
-# `contact` scene the Jacobian's stored and non-zero entries and matrix builds at the end.
+# blocks), LU factorization (PETSc PCSetUp; also per LU), the assemblies and the shadow
+# (ShadowCaster.update, after each step), and for the `contact` scene the Jacobian's stored
+# and non-zero entries and matrix builds at the end.
 # Every run is a row of `bench_commits.csv` in --work.
 #
 # ```
@@ -63,7 +64,7 @@ SCENES = {
     "contact": f"{WORKER} --t-end 2 --dt 0.05 --nx 4 --temperature-space Q2",
 }
 QUICK = {"contact": f"{WORKER} --t-end 1 --dt 0.1 --nx 2 --temperature-space Q1"}
-PARTS = ("contact", "factorization", "assemble_jacobian", "assemble_residual")
+PARTS = ("contact", "factorization", "assemble_jacobian", "assemble_residual", "shadow")
 
 
 def worker(argv: list[str]) -> None:
@@ -324,7 +325,7 @@ def main() -> None:
     print("\nfastest run per commit, ms per step (one LU: ms per factorization); the "
           "Jacobian's entries at the end (contact scene)\n")
     head = ["scene", "commit", "step", "contact", "LU", "one LU", "Jacobian asm",
-            "residual asm", "stored", "non-zero", "matrix builds"]
+            "residual asm", "shadow", "stored", "non-zero", "matrix builds"]
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
     for scene in scenes:
         for label in "AB":
