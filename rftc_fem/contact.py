@@ -655,6 +655,12 @@ class _STSPair(_PairBase):
         self.cand = np.zeros(0, np.int64)        # sorted keys point * nc + master cell
         self.cand_xi = np.zeros((0, 2))          # their last projection (warm start)
         self.cand_version = 0
+        self.bound_failed = False                # _all_beyond failed in this step
+
+    def commit(self, config) -> None:
+        """The base's commit; the next step tries the bound of _grow again."""
+        super().commit(config)
+        self.bound_failed = False
 
     def configuration(self):
         """(slave cells' q (c, 16, 3), all master cells' q (Nc, 16, 3)); collective."""
@@ -748,9 +754,13 @@ class _STSPair(_PairBase):
     def _grow(self, r_s: np.ndarray, qm_all: np.ndarray) -> None:
         """Pairs that came within the margin during the step join the candidates (the motion
         exceeded the estimate): their points get the history the search at the start of the
-        step would have given them, and the pattern grows."""
-        if self._all_beyond(r_s, qm_all, self.margin):
-            return
+        step would have given them, and the pattern grows. The box distances are skipped
+        while a cheap bound puts every point beyond the margin; once it has failed in a step
+        (points near the master), it is not tried again before the next commit."""
+        if not self.bound_failed:
+            if self._all_beyond(r_s, qm_all, self.margin):
+                return
+            self.bound_failed = True
         new = np.setdiff1d(self._keys(self._box_distance(r_s, qm_all), self.margin), self.cand,
                            assume_unique=True)
         if not len(new):
