@@ -4,17 +4,19 @@
 # Builds a `git worktree` of each commit (under --work, reused on a rerun; B = "." is this
 # checkout as it is, uncommitted changes included), runs every scene once in each to compile
 # its forms (not timed), then --repeat A/B pairs, alternating which commit goes first, so
-# that the machine's load falls on both alike. Per scene it prints the median ms per step
-# (summary.json: wall_time_s / steps) of each commit, their ratio A/B, the CPU ms per step
-# (the process's user + system time less that of a 2-step run of the same scene, per step:
-# a loaded machine's time slicing does not enter it) and its ratio, the Newton iterations
-# and Jacobians per step, and the largest difference of the probe histories of the last
-# pair (absolute, and relative to the column's largest |value|). A second table gives, per
-# commit, the fastest run's ms per step in contact (search, projection, law, Jacobian
-# blocks), LU factorization (PETSc PCSetUp; also per LU), the assemblies and the shadow
-# (ShadowCaster.update, after each step), and for the `contact` scene the Jacobian's stored
-# and non-zero entries and matrix builds at the end.
-# Every run is a row of `bench_commits.csv` in --work.
+# that the machine's load falls on both alike (with --side-by-side the two runs of a pair
+# run at the same time, one per core: a machine whose speed drifts between runs, by up to
+# 1.3x within minutes on some days, then slows both alike). Per scene it prints the median
+# ms per step (summary.json: wall_time_s / steps) of each commit, their ratio A/B, the CPU
+# ms per step (the process's user + system time less that of a 2-step run of the same scene,
+# per step: a loaded machine's time slicing does not enter it) and its ratio, the Newton
+# iterations and Jacobians per step, and the largest difference of the probe histories of
+# the last pair (absolute, and relative to the column's largest |value|). A second table
+# gives, per commit, the fastest run's ms per step in contact (search, projection, law,
+# Jacobian blocks), LU factorization (PETSc PCSetUp; also per LU), the assemblies and the
+# shadow (ShadowCaster.update, after each step), and for the `contact` scene the Jacobian's
+# stored and non-zero entries and matrix builds at the end. Every run is a row of
+# `bench_commits.csv` in --work.
 #
 # ```
 # python scripts/bench/bench_commits.py c171333 HEAD --scene satellite --scene deploy_nocontact
@@ -23,6 +25,7 @@
 # python scripts/bench/bench_commits.py c171333 . --scene contact --quick       # < 3 min
 # python scripts/bench/bench_commits.py A B --scene "mine=scripts/checks/spin_up.py --quick"
 # python scripts/bench/bench_commits.py A . --scene "held=scripts/deploy_array.py --t-end 118 --restart CK"
+# python scripts/bench/bench_commits.py A . --scene contact --repeat 4 --side-by-side
 # ```
 #
 # A scene may continue from a checkpoint (`--restart CK`, e.g. CK = OUT/checkpoint of
@@ -42,7 +45,6 @@ import argparse
 import csv
 import json
 import os
-import resource
 import shlex
 import shutil
 import statistics
@@ -166,9 +168,8 @@ def script_in(tree: Path, script: str) -> str:
     return script
 
 
-def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
-    """Run one scene in a worktree: its summary.json and the CPU seconds (user + system)
-    of the whole process (start-up included)."""
+def start(python: str, tree: Path, command: str, out: Path) -> tuple:
+    """Start one scene in a worktree (its output in OUT.log beside OUT)."""
     env = dict(os.environ, PYTHONPATH=str(tree), OMPI_ALLOW_RUN_AS_ROOT="1",
                OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
     argv = [python, *shlex.split(command), "--no-progress", "--out", str(out)]
@@ -179,14 +180,27 @@ def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
     else:
         argv[1] = script_in(tree, argv[1])
     shutil.rmtree(out, ignore_errors=True)  # a rerun with the same --work starts afresh
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if proc.returncode != 0:
-        said = (proc.stderr.strip() or proc.stdout.strip())[-3000:]
-        raise RuntimeError(f"{' '.join(argv)} failed in {tree}:\n{said}")
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return json.loads((out / "summary.json").read_text()), cpu
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = out.parent / f"{out.name}.log"
+    with open(log, "w") as f:
+        proc = subprocess.Popen(argv, cwd=tree, env=env, stdout=f, stderr=subprocess.STDOUT)
+    return proc, argv, tree, out, log
+
+
+def finish(job: tuple) -> tuple[dict, float]:
+    """Wait for a started scene: its summary.json and the CPU seconds (user + system) of
+    its whole process (start-up included)."""
+    proc, argv, tree, out, log = job
+    _, status, usage = os.wait4(proc.pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"{' '.join(argv)} failed in {tree}:\n"
+                           f"{log.read_text().strip()[-3000:]}")
+    return json.loads((out / "summary.json").read_text()), usage.ru_utime + usage.ru_stime
+
+
+def run(python: str, tree: Path, command: str, out: Path) -> tuple[dict, float]:
+    """Run one scene in a worktree (:func:`start`, then :func:`finish`)."""
+    return finish(start(python, tree, command, out))
 
 
 def probe_difference(a: Path, b: Path) -> tuple[float, float, str]:
@@ -247,6 +261,9 @@ def main() -> None:
     p.add_argument("--work", type=Path, default=Path("/tmp/bench_commits"),
                    help="worktrees, runs and the CSV")
     p.add_argument("--python", default=sys.executable, help="interpreter for the scenes")
+    p.add_argument("--side-by-side", action="store_true",
+                   help="run the A and B of each pair at the same time, one per core (a "
+                        "machine whose speed drifts from run to run slows both alike)")
     p.add_argument("--quick", action="store_true",
                    help=f"the quick variant of the scenes that have one ({', '.join(QUICK)})")
     args, rest = p.parse_known_args()
@@ -277,10 +294,17 @@ def main() -> None:
         cpus = {"A": [], "B": []}
         last = {}
         for r in range(args.repeat):
-            for label in (("A", "B") if r % 2 == 0 else ("B", "A")):
+            order = ("A", "B") if r % 2 == 0 else ("B", "A")
+            jobs = {}
+            for label in order:   # side by side: both start now, one per core
+                out = args.work / "runs" / scene / f"{label}-{r}"
+                jobs[label] = start(args.python, trees[label][1], cmd, out)
+                if not args.side_by_side:
+                    jobs[label] = finish(jobs[label])
+            for label in order:
                 sha, tree = trees[label]
                 out = args.work / "runs" / scene / f"{label}-{r}"
-                s, cpu = run(args.python, tree, cmd, out)
+                s, cpu = finish(jobs[label]) if args.side_by_side else jobs[label]
                 ms = 1e3 * s["wall_time_s"] / steps_run(s)
                 cost = s.get("step_cost", {})
                 times[label].append(ms)
