@@ -193,8 +193,8 @@ def finish(job: tuple) -> tuple[dict, float]:
     proc, argv, tree, out, log = job
     _, status, usage = os.wait4(proc.pid, 0)
     if os.waitstatus_to_exitcode(status) != 0:
-        raise RuntimeError(f"{' '.join(argv)} failed in {tree}:\n"
-                           f"{log.read_text().strip()[-3000:]}")
+        last = (log.read_text().strip().splitlines() or ["(no output)"])[-1]
+        raise RuntimeError(f"{' '.join(argv)} failed in {tree}: {last} (all of it: {log})")
     return json.loads((out / "summary.json").read_text()), usage.ru_utime + usage.ru_stime
 
 
