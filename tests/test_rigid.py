@@ -40,6 +40,28 @@ def test_cardan_derivatives_and_body_rates(seq):
     assert np.allclose(A.T @ A, np.eye(3), atol=1e-14)
 
 
+@pytest.mark.parametrize("seq", ["xyz", "zxy"])
+def test_cardan_matrix_is_the_product_of_the_axis_rotations(seq):
+    """A = R_a(t0) R_b(t1) R_c(t2) with the textbook rotations about x, y, z; and bit for
+    bit the product of the value parts of ``rotations`` (which the derivatives use), real
+    and complex (the contact's complex-step Jacobian)."""
+    def axis_rotation(axis, t):
+        c, s = np.cos(t), np.sin(t)
+        return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+                "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+                "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+
+    f = CardanFrame(seq)
+    rng = np.random.default_rng(11)
+    for th in rng.normal(size=(20, 3)) * 2.0:
+        want = axis_rotation(seq[0], th[0]) @ axis_rotation(seq[1], th[1]) \
+            @ axis_rotation(seq[2], th[2])
+        assert np.abs(f.matrix(th) - want).max() < 1e-15
+        for t in (th, th + 1e-30j * rng.normal(size=3)):
+            R = f.rotations(t)
+            assert np.array_equal(f.matrix(t), R[0][0] @ R[1][0] @ R[2][0])
+
+
 def test_rigid_body_refuses_bad_data():
     with pytest.raises(ValueError, match="mass"):
         RigidBody("b", -1.0, [1, 1, 1])
