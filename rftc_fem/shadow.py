@@ -318,13 +318,14 @@ class ShadowCaster:
 
 
 def _pairs(rec: np.ndarray, occ: np.ndarray, rid: np.ndarray, owner: np.ndarray,
-           group: tuple[int, int] = (8, 4)) -> tuple[np.ndarray, np.ndarray]:
+           group: tuple[int, int] = (8, 4), chunk: int = 1 << 22) -> tuple[np.ndarray, np.ndarray]:
     """(receiver, occluder) triangle pairs whose bounding boxes in the plane overlap, with the
     occluder not below the receiver and not the receiver's own plate, in row-major order.
 
     The boxes are tested first between groups of ``group`` consecutive triangles (a cell's
     footprints, a cell's fan), then member by member within the groups that pass: a group's
-    box holds its members', so no pair is lost."""
+    box holds its members', so no pair is lost. Receiver groups go in chunks of about
+    ``chunk`` member pairs (memory)."""
     if not len(rec) or not len(occ):
         return np.zeros(0, int), np.zeros(0, int)
     rlo, rhi = rec.min(axis=1), rec.max(axis=1)
@@ -342,15 +343,22 @@ def _pairs(rec: np.ndarray, occ: np.ndarray, rid: np.ndarray, owner: np.ndarray,
         one = np.where(np.all(who == who[:, :1], axis=1), who[:, 0], mixed)
         return lo.reshape(-1, g, 3).min(axis=1), hi.reshape(-1, g, 3).max(axis=1), one
 
-    (gr, go) = group
+    gr, go = group
     rglo, rghi, rgid = grouped(rlo, rhi, rid, gr, -1)
     oglo, oghi, ogid = grouped(olo, ohi, owner, go, -2)
-    a, b = np.nonzero(near(rglo[:, None], rghi[:, None], oglo[None], oghi[None])
-                      & (ogid[None] != rgid[:, None]))
-    i = (a[:, None, None] * gr + np.arange(gr)[None, :, None]).repeat(go, axis=2).ravel()
-    j = (b[:, None, None] * go + np.arange(go)[None, None, :]).repeat(gr, axis=1).ravel()
-    keep = (i < len(rec)) & (j < len(occ))
-    i, j = i[keep], j[keep]
-    keep = near(rlo[i], rhi[i], olo[j], ohi[j]) & (owner[j] != rid[i])
-    order = np.argsort(i[keep] * len(occ) + j[keep], kind="stable")
-    return i[keep][order], j[keep][order]
+    step = max(1, chunk // (len(oglo) * gr * go))
+    out_i, out_j = [], []
+    for s in range(0, len(rglo), step):
+        sl = slice(s, s + step)
+        a, b = np.nonzero(near(rglo[sl, None], rghi[sl, None], oglo[None], oghi[None])
+                          & (ogid[None] != rgid[sl, None]))
+        i = ((a[:, None, None] + s) * gr + np.arange(gr)[None, :, None]).repeat(go, axis=2).ravel()
+        j = (b[:, None, None] * go + np.arange(go)[None, None, :]).repeat(gr, axis=1).ravel()
+        keep = (i < len(rec)) & (j < len(occ))
+        i, j = i[keep], j[keep]
+        keep = near(rlo[i], rhi[i], olo[j], ohi[j]) & (owner[j] != rid[i])
+        i, j = i[keep], j[keep]
+        order = np.argsort(i * len(occ) + j, kind="stable")
+        out_i.append(i[order])
+        out_j.append(j[order])
+    return np.concatenate(out_i), np.concatenate(out_j)

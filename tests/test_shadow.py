@@ -144,8 +144,8 @@ def test_shadowed_areas_kernel():
 
 def test_pair_search_finds_the_pairs_of_a_test_of_every_pair():
     """The grouped box test returns exactly the pairs that testing every receiver against
-    every occluder finds, in row-major order, also with groups cut short at the end and
-    groups that mix plates."""
+    every occluder finds, in row-major order, also with groups cut short at the end,
+    groups that mix plates and receivers taken a few groups at a time."""
     rng = np.random.default_rng(5)
     rec = rng.random((61, 3, 3)) * [1.0, 1.0, 0.3] + rng.random((61, 1, 3)) * [3.0, 1.0, 0.2]
     occ = rng.random((29, 3, 3)) * [1.0, 1.0, 0.3] + rng.random((29, 1, 3)) * [3.0, 1.0, 0.2]
@@ -157,8 +157,9 @@ def test_pair_search_finds_the_pairs_of_a_test_of_every_pair():
             and np.all(occ[j, :, :2].max(axis=0) >= rec[i, :, :2].min(axis=0))
             and occ[j, :, 2].max() >= rec[i, :, 2].min()]
     assert len(want) > 20
-    for group in ((8, 4), (1, 1), (7, 3)):
-        i, j = _pairs(rec, occ, rid, owner, group)
+    for group, chunk in (((8, 4), 1 << 22), ((1, 1), 1 << 22), ((7, 3), 1 << 22),
+                         ((8, 4), 300)):
+        i, j = _pairs(rec, occ, rid, owner, group, chunk)
         assert list(zip(i.tolist(), j.tolist())) == want
 
 
