@@ -97,11 +97,12 @@ class MonolithicSystem:
             compat.create_matrix_block(self.J)
         self.b = compat.create_vector_block(self.F)
         self.x = compat.create_vector_block(self.F)
-        self._xf = compat.create_vector_block(self.F)
         self._sizes = [u.function_space.dofmap.index_map.size_local *
                        u.function_space.dofmap.index_map_bs for u in self.unknowns]
-        # without Dirichlet conditions the residual needs no lifting: one vector per field
+        # without Dirichlet conditions the residual needs no lifting: one vector per field;
+        # with them, the lifting's x0 is the ghosted copy _xf of the iterate
         self._parts = None if self.bcs else [compat.create_vector(Fi) for Fi in self.F]
+        self._xf = compat.create_vector_block(self.F) if self.bcs else None
         if self.terms:
             self._border()
 
