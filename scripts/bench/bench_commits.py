@@ -295,16 +295,16 @@ def main() -> None:
         last = {}
         for r in range(args.repeat):
             order = ("A", "B") if r % 2 == 0 else ("B", "A")
-            jobs = {}
-            for label in order:   # side by side: both start now, one per core
-                out = args.work / "runs" / scene / f"{label}-{r}"
-                jobs[label] = start(args.python, trees[label][1], cmd, out)
-                if not args.side_by_side:
-                    jobs[label] = finish(jobs[label])
+            outs = {label: args.work / "runs" / scene / f"{label}-{r}" for label in order}
+            if args.side_by_side:   # both start now, one per core
+                jobs = {k: start(args.python, trees[k][1], cmd, outs[k]) for k in order}
+                done = {k: finish(jobs[k]) for k in order}
+            else:
+                done = {k: run(args.python, trees[k][1], cmd, outs[k]) for k in order}
             for label in order:
                 sha, tree = trees[label]
-                out = args.work / "runs" / scene / f"{label}-{r}"
-                s, cpu = finish(jobs[label]) if args.side_by_side else jobs[label]
+                out = outs[label]
+                s, cpu = done[label]
                 ms = 1e3 * s["wall_time_s"] / steps_run(s)
                 cost = s.get("step_cost", {})
                 times[label].append(ms)
