@@ -99,9 +99,11 @@ class MonolithicSystem:
         self.x = compat.create_vector_block(self.F)
         self._sizes = [u.function_space.dofmap.index_map.size_local *
                        u.function_space.dofmap.index_map_bs for u in self.unknowns]
-        # without Dirichlet conditions the residual needs no lifting: one vector per field;
-        # with them, the lifting's x0 is the ghosted copy _xf of the iterate
-        self._parts = None if self.bcs else [compat.create_vector(Fi) for Fi in self.F]
+        # the residual without lifting: one vector per field (see residual); with Dirichlet
+        # conditions, the lifting's x0 is the ghosted copy _xf of the iterate
+        self._parts = [compat.create_vector(Fi) for Fi in self.F]
+        self._field_bcs = [[bc for bc in self.bcs if compat.bc_applies(bc, u.function_space)]
+                           for u in self.unknowns]
         self._xf = compat.create_vector_block(self.F) if self.bcs else None
         if self.terms:
             self._border()
@@ -252,14 +254,33 @@ class MonolithicSystem:
             self._set_global_values(self.comm.bcast(g, root=self.comm.size - 1))
 
     # -- SNES callbacks -----------------------------------------------------------------
+    def _holds_bcs(self) -> bool:
+        """True if every Dirichlet DOF of the unknowns holds its value g exactly, on every
+        rank (as after :meth:`apply_bcs`, and through Newton, whose corrections are 0 on
+        the identity rows): the lifting then adds A (g - x) = 0."""
+        ok = True
+        for u, bcs in zip(self.unknowns, self._field_bcs):
+            if bcs:
+                g = u.x.array.copy()
+                compat.set_bc(g, bcs)
+                ok = ok and np.array_equal(g, u.x.array)
+        return self.unknowns[0].function_space.mesh.comm.allreduce(ok, op=MPI.LAND)
+
     def residual(self, snes, x: PETSc.Vec, b: PETSc.Vec) -> None:
         """SNES function callback: b = F(x), BC rows = x - g."""
         with profiling.timed("assemble_residual"):
             self.scatter(x)
-            if self._parts is not None:
+            if not self.bcs or self._holds_bcs():
+                # no lifting: DOLFINx's block assembly packs the coefficients of every
+                # Jacobian block for it, to add nothing here
                 if self.terms:
                     b.zeroEntries()     # the global unknowns' rows, added to below
                 compat.assemble_vector_fields(b, self.F, self._parts)
+                if self.bcs:
+                    arr, offset = b.getArray(readonly=False), 0
+                    for u, bcs, n in zip(self.unknowns, self._field_bcs, self._sizes):
+                        compat.set_bc(arr[offset:offset + n], bcs, u.x.array, -1.0)
+                        offset += n
             else:
                 # x is read only inside SNES (PETSc >= 3.20 locks it): its ghosted copy _xf
                 # carries the lifting's x0
