@@ -105,6 +105,7 @@ class MonolithicSystem:
         self._field_bcs = [[bc for bc in self.bcs if compat.bc_applies(bc, u.function_space)]
                            for u in self.unknowns]
         self._xf = compat.create_vector_block(self.F) if self.bcs else None
+        self._g = [np.empty_like(u.x.array) for u in self.unknowns]  # see _holds_bcs
         if self.terms:
             self._border()
 
@@ -259,12 +260,13 @@ class MonolithicSystem:
         rank (as after :meth:`apply_bcs`, and through Newton, whose corrections are 0 on
         the identity rows): the lifting then adds A (g - x) = 0."""
         ok = True
-        for u, bcs in zip(self.unknowns, self._field_bcs):
+        for u, bcs, g in zip(self.unknowns, self._field_bcs, self._g):
             if bcs:
-                g = u.x.array.copy()
+                g[:] = u.x.array
                 compat.set_bc(g, bcs)
                 ok = ok and np.array_equal(g, u.x.array)
-        return self.unknowns[0].function_space.mesh.comm.allreduce(ok, op=MPI.LAND)
+        comm = self.unknowns[0].function_space.mesh.comm
+        return ok if comm.size == 1 else comm.allreduce(ok, op=MPI.LAND)
 
     def residual(self, snes, x: PETSc.Vec, b: PETSc.Vec) -> None:
         """SNES function callback: b = F(x), BC rows = x - g."""

@@ -1,6 +1,7 @@
 """Newton's method on a MonolithicSystem through PETSc SNES (Eqs. 70-74).
 
-Defaults: Newton with no line search and a direct LU solve (MUMPS). Convergence (Eq. 74),
+Defaults: Newton with no line search and a direct LU solve (MUMPS, or PETSc's own LU where
+it is cheaper: below). Convergence (Eq. 74),
 checked by :meth:`NewtonSolver._converged`:
 
 - the residual has reached its **round-off floor**: ||F|| <= ``floor_factor`` * eps *
@@ -23,6 +24,13 @@ Jacobian is assembled. A call of :meth:`request_refresh` (the step size or a con
 set changed) brings one at the next iteration, and a solve that fails with a kept Jacobian
 is redone from its start with full Newton. With a kept Jacobian only the residual criteria
 end a solve (||dx|| bounds the error only after a fresh one).
+
+**The LU package** (``pc_factor_mat_solver_type``): MUMPS, except on one rank for a system
+of at most ``NATIVE_LU_MAX`` unknowns, without global unknowns (no multipliers, so no zero
+diagonal), whose Jacobian is kept across steps (``"yes"``). There the back solves dominate,
+and PETSc's own LU solves 3-29x faster up to 2100 unknowns; its factorization, rarer
+there, is 1.2-2.5x slower than MUMPS's from 1000 to 6700 unknowns (4.7x at 25 740:
+scripts/bench/bench_lu.py, docs/benchmarks.md, "The LU package").
 
 Every ``-<prefix>snes_*``, ``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command
 line overrides the defaults, and ``-<prefix>jacobian_reuse no|step|yes``,
@@ -49,10 +57,12 @@ DEFAULT_OPTIONS = {
     "snes_max_it": 25,
     "ksp_type": "preonly",
     "pc_type": "lu",
-    "pc_factor_mat_solver_type": "mumps",
     # saddle-point systems (Lagrange multipliers) delay pivots: give MUMPS room for them
     "mat_mumps_icntl_14": 200,
 }
+
+LU_PACKAGE = "pc_factor_mat_solver_type"
+NATIVE_LU_MAX = 5000   # unknowns; above, PETSc's LU factorizes > 2x slower than MUMPS
 
 # Strategy defaults (see the module docstring). FLOOR_FACTOR: eps |J| |x| bounds the
 # rounding error of every row's sum; the residual stagnates at ~0.2 of it in the scenes
@@ -95,6 +105,7 @@ class NewtonSolver:
 
     ``jacobian_reuse``/``max_rate``/``floor_factor``: the strategy of the module docstring
     (None: the command-line option, else ``options["jacobian_reuse"]`` / the module default).
+    ``lu_package``: the LU package in use, chosen when the solver is made.
     """
 
     def __init__(self, system: MonolithicSystem, prefix: str = "rftc_",
@@ -108,11 +119,20 @@ class NewtonSolver:
         reuse = options.pop("jacobian_reuse", JACOBIAN_REUSE)
         if not opts.hasName("options_left"):  # options meant for solvers a scene lacks
             opts["options_left"] = 0
+        self.jacobian_reuse = opts.getString(prefix + "jacobian_reuse", str(reuse)) \
+            if jacobian_reuse is None else jacobian_reuse
+        # the LU package: the command line's, else the scene's, else chosen for this system
+        # (module docstring); not written to the (global) options database, which other
+        # systems with the same prefix read
+        comm = system.x.getComm()
+        scene_lu = options.pop(LU_PACKAGE, None)
+        lu = opts.getString(prefix + LU_PACKAGE) if opts.hasName(prefix + LU_PACKAGE) else \
+            scene_lu or \
+            ("petsc" if comm.getSize() == 1 and not system.terms and
+             self.jacobian_reuse == "yes" and system.size <= NATIVE_LU_MAX else "mumps")
         for key, value in {**DEFAULT_OPTIONS, **options}.items():
             if not opts.hasName(prefix + key):
                 opts[prefix + key] = value
-        self.jacobian_reuse = opts.getString(prefix + "jacobian_reuse", str(reuse)) \
-            if jacobian_reuse is None else jacobian_reuse
         self.max_rate = float(opts.getReal(prefix + "jacobian_max_rate", MAX_RATE)) \
             if max_rate is None else float(max_rate)
         self.floor_factor = float(opts.getReal(prefix + "floor_factor", FLOOR_FACTOR)) \
@@ -126,7 +146,6 @@ class NewtonSolver:
             raise ValueError(f"jacobian_max_rate must lie in (0, 1), got {self.max_rate!r}")
         if not self.floor_factor >= 0.0:
             raise ValueError(f"floor_factor must be >= 0, got {self.floor_factor!r}")
-        comm = system.x.getComm()
         self.snes = PETSc.SNES().create(comm)
         self.snes.setOptionsPrefix(prefix)
         self.snes.setFunction(system.residual, system.b)
@@ -135,6 +154,9 @@ class NewtonSolver:
         self.snes.setConvergenceHistory(length=200, reset=True)
         self.snes.setFromOptions()
         self.snes.getKSP().setFromOptions()
+        if self.snes.getKSP().getPC().getType() == PETSc.PC.Type.LU:
+            self.snes.getKSP().getPC().setFactorSolverType(lu)
+        self.lu_package = lu
         self.snes.setConvergenceTest(self._converged)
         self.snes.setErrorIfNotConverged(False)
         self.total_iterations = 0

@@ -277,6 +277,8 @@ class Simulation:
         ksp.setOptionsPrefix(self.newton.prefix)
         ksp.setOperators(A)
         ksp.setFromOptions()
+        if ksp.getPC().getType() == PETSc.PC.Type.LU:
+            ksp.getPC().setFactorSolverType(self.newton.lu_package)
         ksp.solve(rhs, y)
         ksp.destroy()
         # y: qdd_0 of fields and bodies, lambda_0 - lambda on the multiplier rows

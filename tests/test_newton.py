@@ -5,11 +5,15 @@ import pytest
 import ufl
 from dolfinx import fem
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from forms import plate as plate_forms
 from forms.heat import ThermalMaterial
 from forms.plate import PlateMaterial
 from rftc_fem import compat
+from rftc_fem.assembly import MonolithicSystem
+from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
+from rftc_fem.newton import NewtonSolver
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.spacecraft import satellite
 from rftc_fem.thermal import HeatModel, Sun, ThermalPlate
@@ -226,3 +230,52 @@ def test_kernels_keep_nan_so_a_diverging_iterate_is_seen():
         F = compat.assemble_vector(form).getArray()
         assert not np.any(np.isfinite(F[near])), bad
         assert np.array_equal(F[far], clean[far]), bad
+
+
+def _cantilever_step() -> tuple[Plate, MonolithicSystem, GeneralizedAlpha]:
+    """One generalized-alpha step of a clamped 4 x 1 strip released from a perturbed state
+    (the clamp restored by the solve): a system of fields only (no global unknowns)."""
+    p = Plate(rectangle(MPI.COMM_WORLD, 1.0, 0.25, 4, 1), TABLE1)
+    bcs = [p.fix(p.vertices_where(lambda x: np.isclose(x[0], 0.0)))]
+    p.r.x.array[:] += 1e-3 * np.random.default_rng(3).standard_normal(len(p.r.x.array))
+    p.r.x.scatter_forward()
+    al = GeneralizedAlpha(p.r, AlphaParameters(0.9))
+    system = MonolithicSystem([p.r], [p.dynamic_residual(al.acceleration, al.velocity)], bcs)
+    return p, system, al
+
+
+@pytest.mark.parametrize("reuse, serial_package", [("yes", "petsc"), ("step", "mumps"),
+                                                   ("no", "mumps")])
+def test_lu_package_is_chosen_per_system_and_gives_the_same_step(reuse, serial_package):
+    """PETSc's own LU for a serial system without global unknowns whose Jacobian is kept
+    across steps, MUMPS otherwise (and for systems with multipliers, where PETSc's LU meets
+    zero diagonals); the command line's choice wins and is not passed on to the next
+    solver. Either package gives the step to the attainable accuracy (1e-9 of the state)."""
+    states = {}
+    for forced in (None, "mumps", "petsc"):
+        p, system, al = _cantilever_step()
+        opts = PETSc.Options()
+        if forced:
+            opts["rftc_lu_test_pc_factor_mat_solver_type"] = forced
+        try:
+            newton = NewtonSolver(system, prefix="rftc_lu_test_", jacobian_reuse=reuse)
+        finally:
+            opts.delValue("rftc_lu_test_pc_factor_mat_solver_type")
+        expected = forced or _expected_package(serial_package)
+        assert newton.lu_package == expected
+        assert newton.snes.getKSP().getPC().getFactorSolverType() == expected
+        al.prepare(1e-3)
+        assert newton.solve().converged
+        states[forced] = p.r.x.array.copy()
+    ref = states["mumps"]
+    for forced in (None, "petsc"):
+        assert np.abs(states[forced] - ref).max() <= 1e-9 * np.abs(ref).max()
+    # a solver's own choice stays its own: the next one on the prefix, a hub with joints
+    # (multipliers), still gets MUMPS
+    assert NewtonSolver(_cantilever_step()[1], prefix="rftc_", jacobian_reuse=reuse) \
+        .lu_package == _expected_package(serial_package)
+    assert _satellite(False, jacobian_reuse="yes").simulation.newton.lu_package == "mumps"
+
+
+def _expected_package(serial_package: str) -> str:
+    return serial_package if MPI.COMM_WORLD.size == 1 else "mumps"
