@@ -1169,11 +1169,27 @@ CLAIMS.append(Claim(
 
 
 # ## Running, drawing, checking
-def code_key(run: Run, quick: bool) -> str:
-    """Hash of everything a run's outputs depend on."""
+# the scripts that draw pictures (--pictures, rftc_fem/options.py)
+DRAWING_SCRIPTS = frozenset({"satellite_array", "maneuver", "deploy_array"})
+
+
+def arguments(name: str, run: Run, quick: bool) -> list[str]:
+    """The script's arguments for run ``name``. A full run of a drawing script draws only the
+    pictures that the figures take from it (about a second each, 124 by the scripts'
+    defaults against the 10 the figures show)."""
+    if quick:
+        return [*run.args, "--quick", *run.quick]
+    if run.script not in DRAWING_SCRIPTS:
+        return list(run.args)
+    times = sorted({t for fig in FIGURES for r, t in fig.pictures if r == name})
+    return [*run.args, "--pictures", *(f"{t:g}" for t in times)]
+
+
+def code_key(name: str, run: Run, quick: bool) -> str:
+    """Hash of everything run ``name``'s outputs depend on."""
     import dolfinx
     h = hashlib.sha256()
-    parts = [run.script, run.args, run.quick if quick else None, quick, dolfinx.__version__,
+    parts = [run.script, arguments(name, run, quick), quick, dolfinx.__version__,
              sys.version_info[:2]]
     # the run's environment over the kernels' C flags this process passes on
     env = {k: v for k, v in (("RFTC_JIT_CFLAGS", os.environ.get("RFTC_JIT_CFLAGS")),)
@@ -1205,17 +1221,15 @@ def source_code(path: Path) -> bytes:
     return ast.dump(tree).encode()
 
 
-def command(run: Run, out: Path, quick: bool) -> list[str]:
-    cmd = [sys.executable, str(ROOT / "scripts" / f"{run.script}.py"), *run.args]
-    if quick:
-        cmd += ["--quick", *run.quick]
-    return cmd + ["--out", str(out), "--no-progress"]
+def command(name: str, run: Run, out: Path, quick: bool) -> list[str]:
+    return [sys.executable, str(ROOT / "scripts" / f"{run.script}.py"),
+            *arguments(name, run, quick), "--out", str(out), "--no-progress"]
 
 
 def execute(name: str, run: Run, base: Path, quick: bool) -> dict:
     """Run one scene unless an identical completed run is there; returns its record."""
     out = base / "runs" / name
-    key = code_key(run, quick)
+    key = code_key(name, run, quick)
     stamp = out / "paper_key.txt"
     summary = out / "summary.json"
     if stamp.is_file() and stamp.read_text() == key and summary.is_file():
@@ -1229,7 +1243,7 @@ def execute(name: str, run: Run, base: Path, quick: bool) -> dict:
     log.parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     with open(log, "w") as fh:
-        proc = subprocess.run(command(run, out, quick), cwd=ROOT, env=child_env(**dict(run.env)),
+        proc = subprocess.run(command(name, run, out, quick), cwd=ROOT, env=child_env(**dict(run.env)),
                               stdout=fh, stderr=subprocess.STDOUT)
     wall = time.perf_counter() - start
     status = "missing summary.json"
@@ -1387,7 +1401,7 @@ def existing(name: str, run: Run, base: Path, quick: bool) -> dict:
     stamp = out / "paper_key.txt"
     return {"name": name, "reused": True, "status": s.get("status", "missing summary.json"),
             "returncode": 0, "wall_time_s": s.get("wall_time_s"),
-            "current": stamp.is_file() and stamp.read_text() == code_key(run, quick)}
+            "current": stamp.is_file() and stamp.read_text() == code_key(name, run, quick)}
 
 
 def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]],
@@ -1449,7 +1463,7 @@ def report(base: Path, records: list[dict], outcomes: list[tuple[Claim, Outcome]
     for r in sorted(records, key=lambda r: r["name"]):
         run = RUNS[r["name"]]
         cmd = " ".join([*(f"{k}='{v}'" for k, v in run.env), f"scripts/{run.script}.py",
-                        *run.args, *(("--quick", *run.quick) if quick else ())])
+                        *arguments(r["name"], run, quick)])
         wt = r.get("wall_time_s")
         path = base / "runs" / r["name"] / "summary.json"
         s = json.loads(path.read_text()) if path.is_file() else {}

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from conftest import load_script
+from conftest import load_script, run_script
 
 
 @pytest.fixture(scope="module")
@@ -23,6 +23,28 @@ def test_every_figure_and_claim_names_existing_runs(paper):
     ids = [c.id for c in paper.CLAIMS]
     assert len(ids) == len(set(ids))
     assert all(c.words and c.quantity and c.where for c in paper.CLAIMS)
+
+
+@pytest.mark.serial
+def test_full_runs_draw_only_the_pictures_the_figures_show(paper):
+    # the drawing scripts are those with --pictures; a full run asks for the figures' times
+    scripts = {r.script for r in paper.RUNS.values()}
+    for script in scripts:
+        helptext = run_script(script, "--help").stdout
+        assert ("--pictures" in helptext) == (script in paper.DRAWING_SCRIPTS), script
+    shown = {}
+    for fig in paper.FIGURES:
+        for r, t in fig.pictures:
+            shown.setdefault(r, set()).add(t)
+    assert shown["s72_basic"] == {30.0, 60.0, 90.0, 120.0, 200.0}        # Figs. 21 and 23
+    for name, run in paper.RUNS.items():
+        args = paper.arguments(name, run, quick=False)
+        if run.script in paper.DRAWING_SCRIPTS:
+            k = args.index("--pictures")
+            assert sorted(float(a) for a in args[k + 1:]) == sorted(shown.get(name, ())), name
+        else:
+            assert "--pictures" not in args
+        assert paper.arguments(name, run, quick=True) == [*run.args, "--quick", *run.quick]
 
 
 @pytest.mark.serial
