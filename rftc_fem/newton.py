@@ -28,7 +28,7 @@ end a solve (||dx|| bounds the error only after a fresh one).
 **The LU package** (``pc_factor_mat_solver_type``): MUMPS, except on one rank for a system
 of at most ``NATIVE_LU_MAX`` unknowns, without global unknowns (no multipliers, so no zero
 diagonal), whose Jacobian is kept across steps (``"yes"``). There the back solves dominate,
-and PETSc's own LU solves 3-29x faster up to 2100 unknowns; its factorization, rarer
+and PETSc's own LU solves 2.8-29x faster up to 2100 unknowns; its factorization, rarer
 there, is 1.2-2.5x slower than MUMPS's from 1000 to 6700 unknowns (4.7x at 25 740:
 scripts/bench/bench_lu.py, docs/benchmarks.md, "The LU package").
 

@@ -1222,6 +1222,7 @@ def source_code(path: Path) -> bytes:
 
 
 def command(name: str, run: Run, out: Path, quick: bool) -> list[str]:
+    """The process of run ``name`` writing into ``out``."""
     return [sys.executable, str(ROOT / "scripts" / f"{run.script}.py"),
             *arguments(name, run, quick), "--out", str(out), "--no-progress"]
 
