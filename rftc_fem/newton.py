@@ -40,6 +40,8 @@ line overrides the defaults, and ``-<prefix>jacobian_reuse no|step|yes``,
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -152,11 +154,10 @@ class NewtonSolver:
         self.snes.setJacobian(self._jacobian, system.A)
         system.matrix_listeners.append(self._rebind)
         self.snes.setConvergenceHistory(length=200, reset=True)
-        self.snes.setFromOptions()
-        self.snes.getKSP().setFromOptions()
-        if self.snes.getKSP().getPC().getType() == PETSc.PC.Type.LU:
-            self.snes.getKSP().getPC().setFactorSolverType(lu)
         self.lu_package = lu
+        with self.lu_in_options():
+            self.snes.setFromOptions()
+            self.snes.getKSP().setFromOptions()
         self.snes.setConvergenceTest(self._converged)
         self.snes.setErrorIfNotConverged(False)
         self.total_iterations = 0
@@ -173,6 +174,24 @@ class NewtonSolver:
         self._jacs = 0
         self.floor = 0.0
         self._floor_age = 0
+
+    @contextmanager
+    def lu_in_options(self) -> Iterator[None]:
+        """This solver's LU package in the options database while a KSP of its prefix reads
+        them (``setFromOptions``): PETSc takes the factorization's ordering from the package
+        named there (MUMPS: its own; a package set afterwards gets PETSc's nested dissection,
+        other round-off). Removed again on exit, so that the next system with this prefix
+        chooses its own."""
+        opts = PETSc.Options()
+        key = self.prefix + LU_PACKAGE
+        added = not opts.hasName(key)
+        if added:
+            opts[key] = self.lu_package
+        try:
+            yield
+        finally:
+            if added:
+                opts.delValue(key)
 
     # -- strategy -------------------------------------------------------------------------
     @property

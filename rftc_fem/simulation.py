@@ -276,9 +276,8 @@ class Simulation:
         ksp = PETSc.KSP().create(A.getComm())  # the Newton solver's direct solve options
         ksp.setOptionsPrefix(self.newton.prefix)
         ksp.setOperators(A)
-        ksp.setFromOptions()
-        if ksp.getPC().getType() == PETSc.PC.Type.LU:
-            ksp.getPC().setFactorSolverType(self.newton.lu_package)
+        with self.newton.lu_in_options():
+            ksp.setFromOptions()
         ksp.solve(rhs, y)
         ksp.destroy()
         # y: qdd_0 of fields and bodies, lambda_0 - lambda on the multiplier rows

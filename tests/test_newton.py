@@ -279,3 +279,23 @@ def test_lu_package_is_chosen_per_system_and_gives_the_same_step(reuse, serial_p
 
 def _expected_package(serial_package: str) -> str:
     return serial_package if MPI.COMM_WORLD.size == 1 else "mumps"
+
+
+def test_default_lu_is_the_named_package_bit_for_bit():
+    """The package a solver picks is in the options while its KSP reads them, so the
+    factorization is that of naming it on the command line -- the ordering included (a
+    package set afterwards gets PETSc's nested dissection, and other round-off)."""
+    def run(named: bool) -> np.ndarray:
+        opts = PETSc.Options()
+        if named:
+            opts["rftc_pc_factor_mat_solver_type"] = "mumps"
+        try:
+            sim = _satellite(False).simulation
+        finally:
+            opts.delValue("rftc_pc_factor_mat_solver_type")
+        assert sim.newton.lu_package == "mumps"
+        sim.run(0.0, 0.3, 0.05)
+        sim.system.gather(sim.system.x)
+        return sim.system.x.getArray().copy()
+
+    assert np.array_equal(run(False), run(True))
