@@ -124,8 +124,8 @@ class NewtonSolver:
         self.jacobian_reuse = opts.getString(prefix + "jacobian_reuse", str(reuse)) \
             if jacobian_reuse is None else jacobian_reuse
         # the LU package: the command line's, else the scene's, else chosen for this system
-        # (module docstring); not written to the (global) options database, which other
-        # systems with the same prefix read
+        # (module docstring); in the (global) options database only while this solver's
+        # KSP reads it (lu_in_options), since other systems with the same prefix read it
         comm = system.x.getComm()
         scene_lu = options.pop(LU_PACKAGE, None)
         lu = opts.getString(prefix + LU_PACKAGE) if opts.hasName(prefix + LU_PACKAGE) else \
