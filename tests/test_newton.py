@@ -13,7 +13,7 @@ from forms.plate import PlateMaterial
 from rftc_fem import compat
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
-from rftc_fem.newton import NewtonSolver
+from rftc_fem.newton import DEFAULT_OPTIONS, NewtonSolver
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.spacecraft import satellite
 from rftc_fem.thermal import HeatModel, Sun, ThermalPlate
@@ -299,3 +299,31 @@ def test_default_lu_is_the_named_package_bit_for_bit():
         return sim.system.x.getArray().copy()
 
     assert np.array_equal(run(False), run(True))
+
+
+def test_mumps_without_scaling_gives_the_scaled_steps():
+    """MUMPS factorizes without its row and column scaling (DEFAULT_OPTIONS: a third of a
+    factorization of these matrices). On the satellite with joints (multipliers: a saddle
+    point, the case scaling is for) the free hub's run takes the same Newton iterations and
+    ends within 1e-9 of the state of MUMPS's default scaling (77), six steps in."""
+    assert DEFAULT_OPTIONS["mat_mumps_icntl_8"] == 0
+
+    def run(scaling: int | None) -> tuple[np.ndarray, int, int]:
+        opts = PETSc.Options()
+        if scaling is not None:
+            opts["rftc_mat_mumps_icntl_8"] = scaling
+        try:
+            sim = _satellite(False).simulation
+            assert sim.newton.lu_package == "mumps"
+            sim.run(0.0, 0.3, 0.05)
+        finally:
+            if scaling is not None:
+                opts.delValue("rftc_mat_mumps_icntl_8")
+        sim.system.gather(sim.system.x)
+        used = sim.newton.snes.getKSP().getPC().getFactorMatrix().getMumpsInfog(33)
+        return sim.system.x.getArray().copy(), sim.newton.total_iterations, used
+
+    (x0, its0, used0), (x77, its77, used77) = run(None), run(77)
+    assert (used0, used77) == (0, 7)   # INFOG(33): the scaling used (77 chooses 7 here)
+    assert its0 == its77
+    assert np.abs(x0 - x77).max() <= 1e-9 * np.abs(x77).max()
