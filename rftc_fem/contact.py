@@ -177,7 +177,8 @@ class _ReplicatedPlate(_PlateCells):
 
     def coordinates(self) -> np.ndarray:
         """q of every master cell (Nc, 16, 3)."""
-        vals = np.concatenate(self.comm.allgather(self.plate.r.x.array[:self.n_owned]))
+        own = self.plate.r.x.array[:self.n_owned]
+        vals = own if self.comm.size == 1 else np.concatenate(self.comm.allgather(own))
         return vals[self.pos].reshape(-1, 16, 3)
 
 
@@ -410,7 +411,7 @@ class _Evaluation:
     """A pair's contact evaluation at one state (``key``: the coordinates and the history it
     depends on): state, residual rows, and its Jacobian blocks once asked for."""
 
-    key: np.ndarray
+    key: bytes
     state: _State
     res_rows: list
     jacobian: Callable[[], list] | None = None
@@ -551,12 +552,10 @@ class _PairBase:
             self.declared = wide
         self.owner.system.request_pattern_update()
 
-    def _cached(self, key: np.ndarray) -> _Evaluation | None:
+    def _cached(self, key: bytes) -> _Evaluation | None:
+        """The last evaluation if its key is ``key`` bit for bit (NaN included)."""
         c = self._cache
-        if c is not None and c.key.shape == key.shape and np.array_equal(c.key, key,
-                                                                         equal_nan=True):
-            return c
-        return None
+        return c if c is not None and c.key == key else None
 
     def _history_key(self) -> list:
         s = self.committed
@@ -595,12 +594,13 @@ class _PairBase:
         return res, _Traction(g_n, f_t, f, active, slipping, g.loc)
 
     def _evaluation(self, config) -> _Evaluation:
-        hit = self._cached(self._key(config))
+        key = self._key(config).tobytes()
+        hit = self._cached(key)
         if hit is not None:
             return hit
         state = self._empty_state()
         pts = self._locate(config, state)
-        ev = self._cache = _Evaluation(self._key(config), state, [])
+        ev = self._cache = _Evaluation(self._key(config).tobytes(), state, [])
         if pts is None:
             return ev
         res, tr = self._residual(pts, pts.q)
