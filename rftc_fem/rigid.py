@@ -23,28 +23,36 @@ from .integrators import AlphaArrays, AlphaParameters
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def _axis_matrices(axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(P, Q, K) of a coordinate axis: projector on it, on its normal plane, cross matrix."""
-    P = np.zeros((3, 3))
-    P[axis, axis] = 1.0
-    K = np.zeros((3, 3))
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    K[j, i], K[i, j] = 1.0, -1.0
-    return P, np.eye(3) - P, K
+def _entries(axes: list[int]) -> tuple[np.ndarray, ...]:
+    """Where the rotations about ``axes`` and their derivatives are not zero: index arrays
+    (rotation m, order o, row, column) and which of (1, c, -c, s, -s) each entry is (c, s:
+    cosine and sine of the m-th angle). About axis a, with (i, j) the next two axes, the
+    rotation is P + c Q + s K (P: projector on a, Q = I - P, K: [j, i] = 1, [i, j] = -1),
+    its derivatives -s Q + c K and -c Q - s K."""
+    one, c, mc, s, ms = range(5)
+    table = {0: [((0, 0), one), ((1, 1), c), ((2, 2), c), ((2, 1), s), ((1, 2), ms)],
+             1: [((1, 1), ms), ((2, 2), ms), ((2, 1), c), ((1, 2), mc)],
+             2: [((1, 1), mc), ((2, 2), mc), ((2, 1), ms), ((1, 2), s)]}
+    out = []
+    for m, a in enumerate(axes):
+        ax = (a, (a + 1) % 3, (a + 2) % 3)        # local (axis, i, j) -> global index
+        out += [(m, o, ax[r], ax[k], which) for o, rows in table.items()
+                for (r, k), which in rows]
+    return tuple(np.array(col) for col in zip(*out))
 
 
-_AXIS_MATRICES = [_axis_matrices(axis) for axis in range(3)]
-
-
-def elementary(axis: int, a):
-    """Rotation about a coordinate axis by angle a, with its first and second derivatives."""
-    c, s = np.cos(a), np.sin(a)
-    P, Q, K = _AXIS_MATRICES[axis]
-    return P + c * Q + s * K, -s * Q + c * K, -c * Q - s * K
+# derivative orders (of the first, second, third rotation) of A, dA/dtheta_k, and
+# d2A/dtheta_k dtheta_l (k, l row-major): one batched product for all of them
+_ORDERS = np.array([[0, 0, 0]] + [[int(k == m) for m in range(3)] for k in range(3)]
+                   + [[int(k == m) + int(l == m) for m in range(3)]
+                      for k in range(3) for l in range(3)])
 
 
 class CardanFrame:
-    """A(theta), its first/second derivatives and K' for a Cardan sequence (complex-safe)."""
+    """A(theta), its first/second derivatives and K' for a Cardan sequence (complex-safe).
+
+    Every method takes angles theta (..., 3) with any leading axes (a batch of poses, e.g.
+    the complex-step directions of a Jacobian) and returns arrays with those axes first."""
 
     def __init__(self, seq: str = "xyz") -> None:
         if len(seq) != 3 or any(c not in _AXES for c in seq) or seq[0] == seq[1] or \
@@ -52,54 +60,54 @@ class CardanFrame:
             raise ValueError(f"Cardan sequence must be three distinct axes like 'xyz', got {seq!r}")
         self.seq = seq
         self.axes = [_AXES[c] for c in seq]
+        self._where = _entries(self.axes)
+        self._units = np.eye(3)[self.axes]                                # e_1, e_2, e_3 of Eq. (K')
 
-    def rotations(self, theta):
-        return [elementary(ax, th) for ax, th in zip(self.axes, theta)]
+    def rotations(self, theta) -> np.ndarray:
+        """R[..., m, o]: the o-th derivative (o = 0, 1, 2) of the m-th elementary rotation
+        (..., 3, 3, 3, 3): P + c Q + s K, -s Q + c K, -c Q - s K."""
+        theta = np.asarray(theta)
+        c, s = np.cos(theta), np.sin(theta)
+        values = np.stack([np.ones_like(c), c, -c, s, -s], -1)              # (..., 3, 5)
+        m, o, i, j, which = self._where
+        R = np.zeros(theta.shape[:-1] + (3, 3, 3, 3), dtype=values.dtype)
+        R[..., m, o, i, j] = values[..., m, which]
+        return R
+
+    def _products(self, theta, n: int) -> np.ndarray:
+        """The first n products of _ORDERS (..., n, 3, 3)."""
+        R = self.rotations(theta)
+        o = _ORDERS[:n]
+        return R[..., 0, o[:, 0], :, :] @ R[..., 1, o[:, 1], :, :] @ R[..., 2, o[:, 2], :, :]
 
     def matrix(self, theta) -> np.ndarray:
-        """A(theta) alone (the derivatives of :meth:`rotations` left out, same numbers)."""
-        R = []
-        for ax, th in zip(self.axes, theta):
-            P, Q, K = _AXIS_MATRICES[ax]
-            R.append(P + np.cos(th) * Q + np.sin(th) * K)
-        return R[0] @ R[1] @ R[2]
+        """A(theta) (..., 3, 3)."""
+        R = self.rotations(theta)
+        return R[..., 0, 0, :, :] @ R[..., 1, 0, :, :] @ R[..., 2, 0, :, :]
 
     def first_derivatives(self, theta) -> np.ndarray:
-        """dA[k] = dA/dtheta_k (3, 3, 3)."""
-        R = self.rotations(theta)
-        return np.stack([(R[0][1] if k == 0 else R[0][0]) @ (R[1][1] if k == 1 else R[1][0])
-                         @ (R[2][1] if k == 2 else R[2][0]) for k in range(3)])
+        """dA[..., k] = dA/dtheta_k (..., 3, 3, 3)."""
+        return self._products(theta, 4)[..., 1:, :, :]
 
     def derivatives(self, theta):
-        """dA[k] = dA/dtheta_k (3, 3, 3) and ddA[k, l] (3, 3, 3, 3)."""
-        R = self.rotations(theta)
-        dtype = np.result_type(*[np.asarray(t) for t in theta], float)
-        dA = np.zeros((3, 3, 3), dtype=dtype)
-        ddA = np.zeros((3, 3, 3, 3), dtype=dtype)
-        for k in range(3):
-            f = [R[m][1] if m == k else R[m][0] for m in range(3)]
-            dA[k] = f[0] @ f[1] @ f[2]
-            for m in range(3):
-                g = [R[n][0] for n in range(3)]
-                if m == k:
-                    g[k] = R[k][2]
-                else:
-                    g[k], g[m] = R[k][1], R[m][1]
-                ddA[k, m] = g[0] @ g[1] @ g[2]
-        return dA, ddA
+        """dA[..., k] = dA/dtheta_k (..., 3, 3, 3) and ddA[..., k, l] (..., 3, 3, 3, 3)."""
+        M = self._products(theta, 13)
+        return M[..., 1:4, :, :], M[..., 4:, :, :].reshape(M.shape[:-3] + (3, 3, 3, 3))
 
     def body_rate_matrix(self, theta):
-        """K'(theta) (w' = K' theta_dot) and dK'/dtheta_k (3, 3, 3)."""
+        """K'(theta) (..., 3, 3) (w' = K' theta_dot) and dK'/dtheta_k (..., 3, 3, 3)."""
         R = self.rotations(theta)
-        e = np.eye(3)
-        e1, e2, e3 = (e[a] for a in self.axes)
-        R2, R3 = R[1][0], R[2][0]
-        dR2, dR3 = R[1][1], R[2][1]
-        Kp = np.stack([R3.T @ R2.T @ e1, R3.T @ e2, e3.astype(R3.dtype)], axis=1)
-        dK = np.zeros((3, 3, 3), dtype=Kp.dtype)
-        dK[1][:, 0] = R3.T @ dR2.T @ e1
-        dK[2][:, 0] = dR3.T @ R2.T @ e1
-        dK[2][:, 1] = dR3.T @ e2
+        e1, e2, e3 = self._units
+        R2, R3 = R[..., 1, 0, :, :], R[..., 2, 0, :, :]
+        dR2, dR3 = R[..., 1, 1, :, :], R[..., 2, 1, :, :]
+        R2e1, dR2e1 = R2.swapaxes(-1, -2) @ e1, dR2.swapaxes(-1, -2) @ e1
+        R3t, dR3t = R3.swapaxes(-1, -2), dR3.swapaxes(-1, -2)
+        Kp = np.stack([(R3t @ R2e1[..., None])[..., 0], R3t @ e2,
+                       np.broadcast_to(e3.astype(R3.dtype), R3.shape[:-1])], axis=-1)
+        dK = np.zeros(R3.shape[:-2] + (3, 3, 3), dtype=Kp.dtype)
+        dK[..., 1, :, 0] = (R3t @ dR2e1[..., None])[..., 0]
+        dK[..., 2, :, 0] = (dR3t @ R2e1[..., None])[..., 0]
+        dK[..., 2, :, 1] = dR3t @ e2
         return Kp, dK
 
 
@@ -173,29 +181,31 @@ class RigidBody:
 
     # -- equations of motion ------------------------------------------------------------
     def residual_of(self, q: np.ndarray) -> np.ndarray:
-        """6 residual rows at t_{n+1} for coordinates q (complex-safe)."""
+        """6 residual rows at t_{n+1} for coordinates q (..., 6) (complex-safe; leading axes:
+        a batch of coordinate sets)."""
         a = self.alpha
         if a is None:  # statics: no inertia
             qdd = qd = np.zeros_like(q)
         else:
             qdd, qd = a.acceleration_of(q), a.velocity_of(q)
-        th, thd, thdd = q[3:], qd[3:], qdd[3:]
+        th, thd, thdd = q[..., 3:], qd[..., 3:], qdd[..., 3:]
         Kp, dK = self.frame.body_rate_matrix(th)
-        Kdot = np.einsum("kij,k->ij", dK, thd)
-        w = Kp @ thd
-        wdot = Kp @ thdd + Kdot @ thd
-        Jw = self.J @ w
+        Kdot = (thd[..., None, :] @ dK.reshape(dK.shape[:-3] + (3, 9)))[..., 0, :] \
+            .reshape(Kp.shape)                                         # sum_k dK_k thd_k
+        w = (Kp @ thd[..., None])[..., 0]
+        wdot = (Kp @ thdd[..., None] + Kdot @ thd[..., None])[..., 0]
+        Jw = w @ self.J       # J' symmetric
         F = np.zeros(3) if self.force is None else np.asarray(self.force(self.t), float)
         if self.gravity is not None:
             F = F + self.mass * self.gravity
-        tau_body = np.zeros(3, dtype=Kp.dtype)
-        if self.torque is not None:
-            tau_body = self.frame.matrix(th).T @ np.asarray(self.torque(self.t), float)
-        r_rows = self.mass * qdd[:3] - F
-        wxJw = np.array([w[1] * Jw[2] - w[2] * Jw[1], w[2] * Jw[0] - w[0] * Jw[2],
-                         w[0] * Jw[1] - w[1] * Jw[0]])
-        th_rows = Kp.T @ (self.J @ wdot + wxJw - tau_body)
-        return np.concatenate([r_rows, th_rows])
+        tau = wdot @ self.J + np.stack([w[..., 1] * Jw[..., 2] - w[..., 2] * Jw[..., 1],
+                                        w[..., 2] * Jw[..., 0] - w[..., 0] * Jw[..., 2],
+                                        w[..., 0] * Jw[..., 1] - w[..., 1] * Jw[..., 0]], -1)
+        if self.torque is not None:   # the applied torque in the body frame, A^T tau
+            tau = tau - np.asarray(self.torque(self.t), float) @ self.frame.matrix(th)
+        r_rows = self.mass * qdd[..., :3] - F
+        th_rows = (tau[..., None, :] @ Kp)[..., 0, :]                  # K'^T tau
+        return np.concatenate([r_rows, th_rows], axis=-1)
 
     def residual(self) -> np.ndarray:
         return self.residual_of(self.q).real
@@ -206,15 +216,12 @@ class RigidBody:
 
     def jacobian(self, columns: Sequence[int] | None = None) -> np.ndarray:
         """d(residual)/dq[columns] (default all 6) by complex-step differentiation (exact
-        to round-off): (6, len(columns))."""
+        to round-off), all columns in one batched evaluation: (6, len(columns))."""
         h = 1e-30
-        cols = range(6) if columns is None else columns
-        Jm = np.zeros((6, len(cols)))
-        for j, k in enumerate(cols):
-            qc = self.q.astype(complex)
-            qc[k] += 1j * h
-            Jm[:, j] = self.residual_of(qc).imag / h
-        return Jm
+        cols = np.arange(6) if columns is None else np.asarray(columns, dtype=np.int64)
+        qc = np.repeat(self.q[None].astype(complex), len(cols), axis=0)
+        qc[np.arange(len(cols)), cols] += 1j * h
+        return self.residual_of(qc).imag.T / h
 
     # -- diagnostics --------------------------------------------------------------------
     def velocity(self) -> np.ndarray:

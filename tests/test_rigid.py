@@ -62,6 +62,36 @@ def test_cardan_matrix_is_the_product_of_the_axis_rotations(seq):
             assert np.array_equal(f.matrix(t), R[0][0] @ R[1][0] @ R[2][0])
 
 
+@pytest.mark.parametrize("seq", ["xyz", "zxy"])
+def test_cardan_frame_takes_a_batch_of_poses(seq):
+    """Angles with leading axes (the complex-step directions of a Jacobian) give, pose by
+    pose, A, its derivatives and K' of that pose alone; and the rigid body's batched
+    complex-step Jacobian equals central differences of its residual."""
+    f = CardanFrame(seq)
+    rng = np.random.default_rng(5)
+    th = rng.normal(size=(4, 2, 3)) + 1e-30j * rng.normal(size=(4, 2, 3))
+    batch = [f.matrix(th), *f.derivatives(th), f.first_derivatives(th),
+             *f.body_rate_matrix(th)]
+    for idx in np.ndindex(4, 2):
+        one = [f.matrix(th[idx]), *f.derivatives(th[idx]), f.first_derivatives(th[idx]),
+               *f.body_rate_matrix(th[idx])]
+        for b, o in zip(batch, one):
+            assert b[idx].shape == o.shape
+            assert np.abs(b[idx] - o).max() <= 1e-15
+    body = RigidBody("hub", 40.0, [[3.0, 0.2, 0.0], [0.2, 5.0, 0.1], [0.0, 0.1, 4.0]],
+                     angles=(0.3, -0.2, 0.5), seq=seq, torque=lambda t: np.array([1.0, -2.0, 0.5]))
+    alpha = body.integrate(AlphaParameters(0.8))
+    alpha.prepare(0.05)
+    body.q[:] = body.q + rng.normal(size=6) * 0.01
+    J = body.jacobian()
+    eps = 1e-6
+    for k in range(6):
+        dq = np.eye(6)[k] * eps
+        fd = (body.residual_of(body.q + dq) - body.residual_of(body.q - dq)).real / (2 * eps)
+        assert np.abs(fd - J[:, k]).max() <= 1e-6 * np.abs(J).max()
+    assert np.array_equal(body.jacobian([1, 4]), J[:, [1, 4]])
+
+
 def test_rigid_body_refuses_bad_data():
     with pytest.raises(ValueError, match="mass"):
         RigidBody("b", -1.0, [1, 1, 1])
