@@ -95,10 +95,16 @@ class LinearConstraints(Multipliers):
     # -- GlobalTerm ---------------------------------------------------------------------
     def _bind_rows(self, system, offset: int) -> None:
         self._rows_q = np.zeros(len(self._dof), dtype=np.int64)
+        self._by_field = []                   # (field, entries on it, their DOFs)
         for f in np.unique(self._field):
-            m = self._field == f
+            m = np.nonzero(self._field == f)[0]
             self._rows_q[m] = system.field_global_indices(int(f), self._dof[m])
+            self._by_field.append((int(f), m, self._dof[m]))
         self._rows_l = offset + self._row
+        s = self.scale                        # the Jacobian's entries are constant
+        self._jacobian = [_entries(np.concatenate([self._rows_q, self._rows_l]),
+                                   np.concatenate([self._rows_l, self._rows_q]),
+                                   np.tile(s * self._coef, 2))] if len(self._dof) else []
 
     def set_time(self, t: float) -> None:
         """g <- g(t) for the step being solved."""
@@ -115,9 +121,8 @@ class LinearConstraints(Multipliers):
 
     def _q(self) -> np.ndarray:
         vals = np.zeros(len(self._dof))
-        for f in np.unique(self._field):
-            m = self._field == f
-            vals[m] = self.system.unknowns[int(f)].x.array[self._dof[m]]
+        for f, m, dofs in self._by_field:
+            vals[m] = self.system.unknowns[f].x.array[dofs]
         return vals
 
     def contribute(self, jacobian: bool):
@@ -128,13 +133,7 @@ class LinearConstraints(Multipliers):
             res.append((self._rows_l, s * self._coef * self._q()))
         if self.comm.rank == 0:
             res.append((self.offset + np.arange(self.size), -s * self.g))
-        if not jacobian:
-            return res, []
-        if not len(self._dof):
-            return res, []
-        return res, [_entries(np.concatenate([self._rows_q, self._rows_l]),
-                              np.concatenate([self._rows_l, self._rows_q]),
-                              np.tile(s * self._coef, 2))]
+        return res, self._jacobian if jacobian else []
 
     # -- diagnostics --------------------------------------------------------------------
     def residual(self) -> np.ndarray:
