@@ -1,19 +1,28 @@
-# # The LU package: MUMPS against PETSc's own LU on a plate's Newton matrix (issue 14)
+# # The LU package: MUMPS against PETSc's own LU on a plate's Newton matrix, and MUMPS's
+# # scaling on the satellite's (issue 14)
 #
-# The Newton matrix of one generalized-alpha step of a clamped strip (Table 1 aluminium of
-# the Exudyn benchmark, 1 m x 0.25 m; nx x nx/4 cells; from 32 x 8 on 1 m x 0.5 m with
-# nx x nx/2 cells), the same matrix for both packages. Per package: the best of three
-# numerical factorizations (after the symbolic one) and the mean of 20 back solves, and the
-# relative residual ||A x - b|| / ||b|| of the solve. The Newton strategy of
-# rftc_fem/newton.py picks PETSc's LU where a run's cost is in its back solves (the
-# Jacobian kept across steps, one rank, no multipliers); this table is why.
+# Table 1: the Newton matrix of one generalized-alpha step of a clamped strip (Table 1
+# aluminium of the Exudyn benchmark, 1 m x 0.25 m; nx x nx/4 cells; from 32 x 8 on 1 m x
+# 0.5 m with nx x nx/2 cells), the same matrix for both packages (MUMPS as the Newton solver
+# runs it, without scaling). Per package: the best of three numerical factorizations (after
+# the symbolic one) and the mean of 20 back solves, and the relative residual
+# ||A x - b|| / ||b|| of the solve. The Newton strategy of rftc_fem/newton.py picks PETSc's
+# LU where a run's cost is in its back solves (the Jacobian kept across steps, one rank, no
+# multipliers); this table is why.
+#
+# Table 2: MUMPS with its default scaling (ICNTL(8) = 77, which picks the iterative row and
+# column scaling, 7, redone at every factorization) against none (0, rftc_fem/newton.py's
+# default) on the Newton matrix of the Table 1 satellite (RFTC array clamped to the free hub
+# by multipliers: the saddle-point case scaling is for) after two steps of 0.05 s: the
+# factorizations as above, the residuals, and how far apart the two solutions are.
 #
 # ```
-# python scripts/bench/bench_lu.py            # 120 to 25 740 unknowns, table + CSV
-# python scripts/bench/bench_lu.py --quick    # up to 1020 unknowns
+# python scripts/bench/bench_lu.py            # 120 to 25 740 unknowns, satellite 16 x 2 to 64 x 8
+# python scripts/bench/bench_lu.py --quick    # up to 1020 unknowns, satellite 8 x 1 and 16 x 2
 # ```
 from __future__ import annotations
 
+import argparse
 import csv
 import time
 from pathlib import Path
@@ -23,13 +32,17 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from forms.plate import PlateMaterial
-from rftc_fem import cli
+from rftc_fem import cli, options
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.plate import Plate, rectangle
+from rftc_fem.spacecraft import satellite
+from rftc_fem.thermal import HeatModel, Sun
 
 ALUMINIUM = PlateMaterial(E=70e9, nu=0.0, rho=2700.0, thickness=0.01, damping=0.0)
 PACKAGES = ("mumps", "petsc")
+SCALINGS = (77, 0)          # MUMPS's ICNTL(8): its default, none (the Newton solver's)
+SATELLITE_MESHES = ((8, 1), (16, 2), (32, 4), (64, 8))
 # (nx, ny, width): the strip of the Exudyn benchmark, then wider plates
 MESHES = ((4, 1, 0.25), (8, 2, 0.25), (16, 4, 0.25), (24, 6, 0.25), (32, 16, 0.5),
           (64, 32, 0.5))
@@ -49,8 +62,28 @@ def newton_matrix(nx: int, ny: int, width: float) -> MonolithicSystem:
     return system
 
 
-def time_package(system: MonolithicSystem, package: str, solves: int = 20) -> dict:
-    """Best of three factorizations and the mean back solve (ms), and the solve's residual."""
+def satellite_matrix(nx: int, ny: int) -> MonolithicSystem:
+    """The Table 1 satellite's system (free hub, RFTC array, clamp multipliers) after two
+    steps of 0.05 s, its Jacobian assembled."""
+    p = argparse.ArgumentParser()
+    options.add_satellite_arguments(p)
+    args = p.parse_args([])
+    sun = Sun(args.solar_flux, np.deg2rad(args.solar_angle))
+    heat = HeatModel("rftc", options.thermal_material(args), sun)
+    sim = satellite(MPI.COMM_WORLD, options.plate_material(args), heat, args.length,
+                    args.width, nx, ny).simulation
+    sim.run(0.0, 0.1, 0.05)
+    system = sim.system
+    system.gather(system.x)
+    system.jacobian(None, system.x, system.A, system.A)
+    return system
+
+
+def time_package(system: MonolithicSystem, package: str, solves: int = 20,
+                 scaling: int = 0) -> dict:
+    """Best of three factorizations and the mean back solve (ms), the solve's residual and
+    its solution (the same right-hand side for every call on a system). ``scaling``:
+    MUMPS's ICNTL(8)."""
     A = system.A
     ksp = PETSc.KSP().create(A.getComm())
     ksp.setType("preonly")
@@ -58,8 +91,15 @@ def time_package(system: MonolithicSystem, package: str, solves: int = 20) -> di
     pc.setType("lu")
     pc.setFactorSolverType(package)
     ksp.setOperators(A)
+    if package == "mumps":   # the Newton solver's options (rftc_fem/newton.py), the scaling given
+        prefix = f"bench_lu_{scaling}_"
+        opts = PETSc.Options()
+        opts[prefix + "mat_mumps_icntl_8"] = scaling
+        opts[prefix + "mat_mumps_icntl_14"] = 200
+        ksp.setOptionsPrefix(prefix)
+        ksp.setFromOptions()
     b = A.createVecLeft()
-    b.setRandom()
+    b.setArray(np.random.default_rng(7).standard_normal(b.getLocalSize()))
     x = b.duplicate()
     ksp.setUp()                                      # symbolic factorization
     factor, solve = [], []
@@ -77,7 +117,7 @@ def time_package(system: MonolithicSystem, package: str, solves: int = 20) -> di
     A.mult(x, r)
     r.axpy(-1.0, b)
     out = {"factor_ms": 1e3 * min(factor), "solve_ms": 1e3 * min(solve),
-           "residual": r.norm() / b.norm()}
+           "residual": r.norm() / b.norm(), "x": x.getArray().copy()}
     ksp.destroy()
     return out
 
@@ -95,12 +135,25 @@ def main() -> None:
     for nx, ny, width in meshes:
         system = newton_matrix(nx, ny, width)
         for package in PACKAGES:
-            rows.append({"nx": nx, "ny": ny, "unknowns": system.size, "package": package,
-                         **time_package(system, package)})
+            t = time_package(system, package)
+            del t["x"]
+            rows.append({"nx": nx, "ny": ny, "unknowns": system.size, "package": package, **t})
     with open(out / "bench_lu.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    scaled = []
+    for nx, ny in SATELLITE_MESHES[:2] if args.quick else SATELLITE_MESHES[1:]:
+        system = satellite_matrix(nx, ny)
+        t = {s: time_package(system, "mumps", scaling=s) for s in SCALINGS}
+        x77, x0 = t[77].pop("x"), t[0].pop("x")
+        scaled.append({"nx": nx, "ny": ny, "unknowns": system.size,
+                       **{f"{k}_{s}": v for s in SCALINGS for k, v in t[s].items()},
+                       "solution_difference": float(np.abs(x0 - x77).max() / np.abs(x77).max())})
+    with open(out / "bench_lu_scaling.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(scaled[0]))
+        w.writeheader()
+        w.writerows(scaled)
     print("| unknowns | MUMPS factor (ms) | PETSc factor (ms) | MUMPS solve (ms) | "
           "PETSc solve (ms) | factor MUMPS/PETSc | solve MUMPS/PETSc | residuals |")
     print("|---|---|---|---|---|---|---|---|")
@@ -109,7 +162,15 @@ def main() -> None:
               f"{m['solve_ms']:.3f} | {q['solve_ms']:.3f} | "
               f"{m['factor_ms'] / q['factor_ms']:.2f} | {m['solve_ms'] / q['solve_ms']:.1f} | "
               f"{m['residual']:.0e}, {q['residual']:.0e} |")
-    print(f"(serial; CSV: {out / 'bench_lu.csv'})")
+    print("\nMUMPS's scaling, the satellite's Newton matrix (multipliers)")
+    print("| unknowns | factor, scaled (ms) | factor, unscaled (ms) | scaled/unscaled | "
+          "residuals (scaled, unscaled) | max |x_0 - x_77| / max |x_77| |")
+    print("|---|---|---|---|---|---|")
+    for r in scaled:
+        print(f"| {r['unknowns']} | {r['factor_ms_77']:.2f} | {r['factor_ms_0']:.2f} | "
+              f"{r['factor_ms_77'] / r['factor_ms_0']:.2f} | {r['residual_77']:.0e}, "
+              f"{r['residual_0']:.0e} | {r['solution_difference']:.1e} |")
+    print(f"(serial; CSV: {out / 'bench_lu.csv'}, {out / 'bench_lu_scaling.csv'})")
 
 
 if __name__ == "__main__":
