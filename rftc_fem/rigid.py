@@ -61,14 +61,15 @@ class CardanFrame:
         self.seq = seq
         self.axes = [_AXES[c] for c in seq]
         self._where = _entries(self.axes)
-        self._units = np.eye(3)[self.axes]                                # e_1, e_2, e_3 of Eq. (K')
 
     def rotations(self, theta) -> np.ndarray:
         """R[..., m, o]: the o-th derivative (o = 0, 1, 2) of the m-th elementary rotation
         (..., 3, 3, 3, 3): P + c Q + s K, -s Q + c K, -c Q - s K."""
         theta = np.asarray(theta)
         c, s = np.cos(theta), np.sin(theta)
-        values = np.stack([np.ones_like(c), c, -c, s, -s], -1)              # (..., 3, 5)
+        values = np.empty(theta.shape + (5,), dtype=c.dtype)                # (..., 3, 5)
+        values[..., 0], values[..., 1], values[..., 2] = 1.0, c, -c
+        values[..., 3], values[..., 4] = s, -s
         m, o, i, j, which = self._where
         R = np.zeros(theta.shape[:-1] + (3, 3, 3, 3), dtype=values.dtype)
         R[..., m, o, i, j] = values[..., m, which]
@@ -97,17 +98,18 @@ class CardanFrame:
     def body_rate_matrix(self, theta):
         """K'(theta) (..., 3, 3) (w' = K' theta_dot) and dK'/dtheta_k (..., 3, 3, 3)."""
         R = self.rotations(theta)
-        e1, e2, e3 = self._units
+        a1, a2, a3 = self.axes
         R2, R3 = R[..., 1, 0, :, :], R[..., 2, 0, :, :]
         dR2, dR3 = R[..., 1, 1, :, :], R[..., 2, 1, :, :]
-        R2e1, dR2e1 = R2.swapaxes(-1, -2) @ e1, dR2.swapaxes(-1, -2) @ e1
-        R3t, dR3t = R3.swapaxes(-1, -2), dR3.swapaxes(-1, -2)
-        Kp = np.stack([(R3t @ R2e1[..., None])[..., 0], R3t @ e2,
-                       np.broadcast_to(e3.astype(R3.dtype), R3.shape[:-1])], axis=-1)
-        dK = np.zeros(R3.shape[:-2] + (3, 3, 3), dtype=Kp.dtype)
-        dK[..., 1, :, 0] = (R3t @ dR2e1[..., None])[..., 0]
-        dK[..., 2, :, 0] = (dR3t @ R2e1[..., None])[..., 0]
-        dK[..., 2, :, 1] = dR3t @ e2
+        R2e1 = R2[..., a1, None, :]                     # (R_2^T e_1)^T, (..., 1, 3)
+        Kp = np.zeros(R3.shape, dtype=R3.dtype)
+        Kp[..., :, 0] = (R2e1 @ R3)[..., 0, :]          # R_3^T R_2^T e_1
+        Kp[..., :, 1] = R3[..., a2, :]                  # R_3^T e_2
+        Kp[..., a3, 2] = 1.0                            # e_3
+        dK = np.zeros(R3.shape[:-2] + (3, 3, 3), dtype=R3.dtype)
+        dK[..., 1, :, 0] = (dR2[..., a1, None, :] @ R3)[..., 0, :]
+        dK[..., 2, :, 0] = (R2e1 @ dR3)[..., 0, :]
+        dK[..., 2, :, 1] = dR3[..., a2, :]
         return Kp, dK
 
 
