@@ -947,8 +947,7 @@ class _STRSPair(_PairBase):
 
     def _frames(self, qc):
         """A (D, 3, 3) and dA (D, 3, 3, 3) for coordinate sets qc (D, 6); complex-safe."""
-        frame = self.master.term.body.frame
-        return frame.matrix(qc[:, 3:]), frame.first_derivatives(qc[:, 3:])
+        return self.master.term.body.frame.with_derivatives(qc[:, 3:])[:2]
 
     def _geometry(self, pts: _Points, q: np.ndarray) -> _Geometry:
         """Projection on each point's face in the body frame, rho_P = rho - ((rho - p).n) n,

@@ -155,13 +155,8 @@ class Clamp(Multipliers):
         return self._kept[1]
 
     def _evaluate_kinematics(self, th: np.ndarray, second: bool):
-        frame = self.body.body.frame
-        A = frame.matrix(th)
+        A, dA, ddA = self.body.body.frame.with_derivatives(th, second)
         g = np.einsum("nj,nj->n", A[self.comp], self.d_body)
-        if second:
-            dA, ddA = frame.derivatives(th)
-        else:
-            dA = frame.first_derivatives(th)
         dg = np.einsum("knj,nj->nk", dA[:, self.comp], self.d_body)
         if not second:
             return g, dg, None

@@ -86,14 +86,12 @@ class CardanFrame:
         R = self.rotations(theta)
         return R[..., 0, 0, :, :] @ R[..., 1, 0, :, :] @ R[..., 2, 0, :, :]
 
-    def first_derivatives(self, theta) -> np.ndarray:
-        """dA[..., k] = dA/dtheta_k (..., 3, 3, 3)."""
-        return self._products(theta, 4)[..., 1:, :, :]
-
-    def derivatives(self, theta):
-        """dA[..., k] = dA/dtheta_k (..., 3, 3, 3) and ddA[..., k, l] (..., 3, 3, 3, 3)."""
-        M = self._products(theta, 13)
-        return M[..., 1:4, :, :], M[..., 4:, :, :].reshape(M.shape[:-3] + (3, 3, 3, 3))
+    def with_derivatives(self, theta, second: bool = False):
+        """(A, dA, ddA): A (..., 3, 3), dA[..., k] = dA/dtheta_k (..., 3, 3, 3) and
+        ddA[..., k, l] (..., 3, 3, 3, 3), None unless ``second``; one batch of products."""
+        M = self._products(theta, 13 if second else 4)
+        ddA = M[..., 4:, :, :].reshape(M.shape[:-3] + (3, 3, 3, 3)) if second else None
+        return M[..., 0, :, :], M[..., 1:4, :, :], ddA
 
     def body_rate_matrix(self, theta):
         """K'(theta) (..., 3, 3) (w' = K' theta_dot) and dK'/dtheta_k (..., 3, 3, 3)."""

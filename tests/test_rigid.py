@@ -24,13 +24,13 @@ def test_cardan_derivatives_and_body_rates(seq):
     f = CardanFrame(seq)
     th, thd = np.array([0.3, -0.4, 1.1]), np.array([0.2, 0.5, -0.7])
     A = f.matrix(th)
-    dA, ddA = f.derivatives(th)
+    _, dA, ddA = f.with_derivatives(th, second=True)
     Kp, dK = f.body_rate_matrix(th)
     eps = 1e-6
     for k in range(3):
         e = np.eye(3)[k] * eps
         assert np.abs((f.matrix(th + e) - f.matrix(th - e)) / (2 * eps) - dA[k]).max() < 1e-8
-        dAp, dAm = f.derivatives(th + e)[0], f.derivatives(th - e)[0]
+        dAp, dAm = f.with_derivatives(th + e)[1], f.with_derivatives(th - e)[1]
         for m in range(3):
             assert np.abs((dAp[m] - dAm[m]) / (2 * eps) - ddA[m, k]).max() < 1e-8
         Kpp, Kpm = f.body_rate_matrix(th + e)[0], f.body_rate_matrix(th - e)[0]
@@ -70,11 +70,11 @@ def test_cardan_frame_takes_a_batch_of_poses(seq):
     f = CardanFrame(seq)
     rng = np.random.default_rng(5)
     th = rng.normal(size=(4, 2, 3)) + 1e-30j * rng.normal(size=(4, 2, 3))
-    batch = [f.matrix(th), *f.derivatives(th), f.first_derivatives(th),
+    batch = [f.matrix(th), *f.with_derivatives(th, second=True), *f.with_derivatives(th)[:2],
              *f.body_rate_matrix(th)]
     for idx in np.ndindex(4, 2):
-        one = [f.matrix(th[idx]), *f.derivatives(th[idx]), f.first_derivatives(th[idx]),
-               *f.body_rate_matrix(th[idx])]
+        one = [f.matrix(th[idx]), *f.with_derivatives(th[idx], second=True),
+               *f.with_derivatives(th[idx])[:2], *f.body_rate_matrix(th[idx])]
         for b, o in zip(batch, one):
             assert b[idx].shape == o.shape
             assert np.abs(b[idx] - o).max() <= 1e-15
