@@ -210,9 +210,9 @@ class _Receiver:
 
     def set(self, shadowed: np.ndarray, area: np.ndarray, tiny: float) -> None:
         """c_s = 1 - shadowed / area from the owned cells' quarters (cells, 4) (collective)."""
+        n = len(self.sums[0].x.array)
         for f, v in zip(self.sums, (shadowed, area)):
-            f.x.array[:] = 0.0
-            np.add.at(f.x.array, self.cell_nodes.ravel(), v.ravel())
+            f.x.array[:] = np.bincount(self.cell_nodes.ravel(), weights=v.ravel(), minlength=n)
             vec = compat.petsc_vec(f)
             vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
             vec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
@@ -257,9 +257,10 @@ class ShadowCaster:
         out = []
         for rec in self.receivers:
             tri, key = rec.occluder_triangles()
-            parts = self.comm.allgather((tri, key))
-            tri = np.concatenate([t for t, _ in parts])
-            key = np.concatenate([k for _, k in parts])
+            if self.comm.size > 1:
+                parts = self.comm.allgather((tri, key))
+                tri = np.concatenate([t for t, _ in parts])
+                key = np.concatenate([k for _, k in parts])
             order = np.lexsort((key[:, 1], key[:, 0]))
             out.append(tri[order].reshape(-1, 3, 3) @ self.frame.T)
         return out
