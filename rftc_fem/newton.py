@@ -62,8 +62,9 @@ DEFAULT_OPTIONS = {
     # saddle-point systems (Lagrange multipliers) delay pivots: give MUMPS room for them
     "mat_mumps_icntl_14": 200,
     # no scaling: MUMPS's default (iterative row and column scaling, redone at every
-    # factorization) is a third of a factorization of the scenes' matrices (~1000 unknowns,
-    # fill 1.25) and changes the step by round-off only (docs/benchmarks.md, "The LU package")
+    # factorization) is a quarter to a third of a factorization of the scenes' matrices
+    # (~1000 unknowns, fill 1.25); without it the step changes by round-off only
+    # (docs/benchmarks.md, "The LU package")
     "mat_mumps_icntl_8": 0,
 }
 
