@@ -28,9 +28,12 @@ end a solve (||dx|| bounds the error only after a fresh one).
 **The LU package** (``pc_factor_mat_solver_type``): MUMPS, except on one rank for a system
 of at most ``NATIVE_LU_MAX`` unknowns, without global unknowns (no multipliers, so no zero
 diagonal), whose Jacobian is kept across steps (``"yes"``). There the back solves dominate,
-and PETSc's own LU solves 2.8-29x faster up to 2100 unknowns; its factorization, rarer
-there, is 1.2-2.5x slower than MUMPS's from 1000 to 6700 unknowns (4.7x at 25 740:
-scripts/bench/bench_lu.py, docs/benchmarks.md, "The LU package").
+and PETSc's own LU solves 3.1-26x faster up to 2100 unknowns; its factorization, rarer
+there, is as fast as MUMPS's at 1000 unknowns and 1.8-2.9x slower from 2100 to 25 740
+(scripts/bench/bench_lu.py, docs/benchmarks.md, "The LU package"). MUMPS runs without its
+scaling (``mat_mumps_icntl_8`` 0): the same step to round-off for a quarter to a third less
+per factorization on the scenes' matrices, at the price of a larger residual of the linear
+solve on large meshes (docs/benchmarks.md, "The LU package").
 
 Every ``-<prefix>snes_*``, ``-<prefix>ksp_*`` and ``-<prefix>pc_*`` option from the command
 line overrides the defaults, and ``-<prefix>jacobian_reuse no|step|yes``,
