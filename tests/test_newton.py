@@ -302,8 +302,8 @@ def test_default_lu_is_the_named_package_bit_for_bit():
 
 
 def test_mumps_without_scaling_gives_the_scaled_steps():
-    """MUMPS factorizes without its row and column scaling (DEFAULT_OPTIONS: a third of a
-    factorization of these matrices). On the satellite with joints (multipliers: a saddle
+    """MUMPS factorizes without its row and column scaling (DEFAULT_OPTIONS: a quarter to a
+    third of a factorization of these matrices). On the satellite with joints (multipliers: a saddle
     point, the case scaling is for) the free hub's run takes the same Newton iterations and
     ends within 1e-9 of the state of MUMPS's default scaling (77), six steps in."""
     assert DEFAULT_OPTIONS["mat_mumps_icntl_8"] == 0

@@ -35,6 +35,7 @@ from forms.plate import PlateMaterial
 from rftc_fem import cli, options
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
+from rftc_fem.newton import DEFAULT_OPTIONS
 from rftc_fem.plate import Plate, rectangle
 from rftc_fem.spacecraft import satellite
 from rftc_fem.thermal import HeatModel, Sun
@@ -80,10 +81,10 @@ def satellite_matrix(nx: int, ny: int) -> MonolithicSystem:
 
 
 def time_package(system: MonolithicSystem, package: str, solves: int = 20,
-                 scaling: int = 0) -> dict:
+                 scaling: int | None = None) -> dict:
     """Best of three factorizations and the mean back solve (ms), the solve's residual and
-    its solution (the same right-hand side for every call on a system). ``scaling``:
-    MUMPS's ICNTL(8)."""
+    its solution (the same right-hand side for every call on a system). MUMPS gets the
+    Newton solver's options (rftc_fem/newton.py), ``scaling`` in place of its ICNTL(8)."""
     A = system.A
     ksp = PETSc.KSP().create(A.getComm())
     ksp.setType("preonly")
@@ -91,11 +92,14 @@ def time_package(system: MonolithicSystem, package: str, solves: int = 20,
     pc.setType("lu")
     pc.setFactorSolverType(package)
     ksp.setOperators(A)
-    if package == "mumps":   # the Newton solver's options (rftc_fem/newton.py), the scaling given
-        prefix = f"bench_lu_{scaling}_"
+    if package == "mumps":
+        mumps = {k: v for k, v in DEFAULT_OPTIONS.items() if k.startswith("mat_mumps_")}
+        if scaling is not None:
+            mumps["mat_mumps_icntl_8"] = scaling
+        prefix = f"bench_lu_{mumps['mat_mumps_icntl_8']}_"
         opts = PETSc.Options()
-        opts[prefix + "mat_mumps_icntl_8"] = scaling
-        opts[prefix + "mat_mumps_icntl_14"] = 200
+        for key, value in mumps.items():
+            opts[prefix + key] = value
         ksp.setOptionsPrefix(prefix)
         ksp.setFromOptions()
     b = A.createVecLeft()
