@@ -38,6 +38,8 @@ _PROJ_ITS = 30        # ... or after this many iterations
 _SAFETY = 2.0         # candidate margin: 1.25 offset + this x the last step's approach
 _HORIZON = 5.0        # ... of the pairs nearer than this x the offset
 _WIDE = 1.5           # a rebuilt pattern declares the couplings within this x the margin
+# a control-net point moves by at most this x the largest move of its patch's coefficients
+_NET_BOUND = float(np.abs(law_forms.control_net(np.eye(16))).sum(axis=1).max())
 
 
 # -- bodies and pairs -----------------------------------------------------------------
@@ -258,7 +260,7 @@ class Contact:
             else:
                 pair = _STRSPair(p, slave, m, self)
             pair.commit(pair.configuration())
-            pair.committed = pair.evaluate()[0]
+            pair.committed = pair.evaluate().state
             pair.trial = pair.committed
             self._pairs.append(pair)
         self._fill_pressure()
@@ -282,10 +284,10 @@ class Contact:
         rows, blocks = [], []
         with profiling.timed("contact"):
             for pair in self._pairs:
-                state, r, b = pair.evaluate(jacobian)
-                pair.trial = state
-                rows += r
-                blocks += b
+                ev = pair.evaluate(jacobian)
+                pair.trial = ev
+                rows += ev.res_rows
+                blocks += ev.blocks if jacobian else []
         return rows, blocks
 
     # -- integrator protocol ---------------------------------------------------------
@@ -299,7 +301,7 @@ class Contact:
         """Accept the step: commit contact points and tangential tractions (the evaluation of
         the converged state, cached), and the candidates of the next step."""
         for pair in self._pairs:
-            pair.committed = pair.evaluate()[0]
+            pair.committed = pair.evaluate().state
             pair.trial = pair.committed
             pair.commit(pair.last_configuration)
         self._fill_pressure()
@@ -409,13 +411,38 @@ class Contact:
 @dataclass
 class _Evaluation:
     """A pair's contact evaluation at one state (``key``: the coordinates and the history it
-    depends on): state, residual rows, and its Jacobian blocks once asked for."""
+    depends on): residual rows, its Jacobian blocks once asked for, and the state (per
+    slave point), made on first use by ``make_state`` when the evaluation skipped it."""
 
     key: bytes
-    state: _State
     res_rows: list
     jacobian: Callable[[], list] | None = None
     blocks: list | None = None
+    made: _State | None = None
+    make_state: Callable[[], _State] | None = None
+
+    @property
+    def state(self) -> _State:
+        if self.made is None:
+            self.made = self.make_state()
+        return self.made
+
+
+@dataclass(frozen=True)
+class _Clearance:
+    """A configuration at which no point of a pair was within its margin, and by how much
+    (``slack``, m): until the bodies move farther, no evaluation needs the geometry."""
+
+    config: tuple
+    margin: float
+    slack: float
+    arm: float = 0.0       # STRS: the largest distance of a point from the body's centre
+
+
+def _largest_move(a: np.ndarray, b: np.ndarray) -> float:
+    """max over the BFS coefficient vectors (..., 3) of |a - b|."""
+    d = a - b
+    return float(np.sqrt(np.max(np.einsum("...k,...k->...", d, d), initial=0.0)))
 
 
 @dataclass(frozen=True)
@@ -490,7 +517,10 @@ class _PairBase:
             self.n_points = int(keep.sum())
         self.NS = owner.basis[self.gauss_of]                       # (n, 16)
         self.committed: _State | None = None
-        self.trial: _State | None = None
+        self._trial: _State | _Evaluation | None = None
+        # |r_S(q + dq) - r_S(q)| <= basis_bound * max |dq| (coefficient vectors)
+        self.basis_bound = float(np.abs(self.NS).sum(axis=1).max(initial=0.0))
+        self.clearance: _Clearance | None = None
         self.slave_rows = np.unique(slave.gidx) if self.n_cells else np.zeros(0, np.int64)
         self.h: float | None = None          # size of the step under way
         self.speed = 0.0                     # approach per unit time, last step
@@ -500,6 +530,16 @@ class _PairBase:
         self._committed_configuration = None
         self._committed_distances = None
         self._cache: _Evaluation | None = None
+
+    @property
+    def trial(self) -> _State | None:
+        """The state of the step being solved (an evaluation's, made when first read)."""
+        t = self._trial
+        return t.state if isinstance(t, _Evaluation) else t
+
+    @trial.setter
+    def trial(self, value: _State | _Evaluation | None) -> None:
+        self._trial = value
 
     def slave_q(self) -> np.ndarray:
         return self.slave.plate.r.x.array.reshape(-1, 3)[self.slave.blocks]   # (c, 16, 3)
@@ -561,20 +601,18 @@ class _PairBase:
         s = self.committed
         return [] if s is None else [s.loc.ravel(), s.f_t.ravel()]
 
-    def evaluate(self, jacobian: bool = False):
-        """(state, residual rows, Jacobian blocks if ``jacobian``) at the current state; the
-        evaluation is reused while coordinates and history are unchanged (SNES asks for the
-        residual and then the Jacobian at one state, and the step commits the last)."""
+    def evaluate(self, jacobian: bool = False) -> _Evaluation:
+        """The evaluation at the current state, with its Jacobian blocks if ``jacobian``; it
+        is reused while coordinates and history are unchanged (SNES asks for the residual
+        and then the Jacobian at one state, and the step commits the last)."""
         config = self.configuration()                                  # collective
         self.last_configuration = config
         if self.n_points == 0:
-            return self._empty_state(), [], []
+            return _Evaluation(b"", [], blocks=[], made=self._empty_state())
         ev = self._evaluation(config)
-        if not jacobian:
-            return ev.state, ev.res_rows, []
-        if ev.blocks is None:
+        if jacobian and ev.blocks is None:
             ev.blocks = ev.jacobian() if ev.jacobian is not None else []
-        return ev.state, ev.res_rows, ev.blocks
+        return ev
 
     def _history(self, state: _State) -> tuple[np.ndarray, np.ndarray]:
         """(P_a, f_Ta) of every slave point: the committed history (none yet: ``state``'s)."""
@@ -594,13 +632,38 @@ class _PairBase:
         return res, _Traction(g_n, f_t, f, active, slipping, g.loc)
 
     def _evaluation(self, config) -> _Evaluation:
+        """The cached evaluation of ``key``; else, if the bodies are still clear of each
+        other (:meth:`_clear`), one without contributions whose state is made when read
+        (at the step's end: the same as a full evaluation, which would have found nothing
+        within the margin either); else the full one."""
         key = self._key(config).tobytes()
         hit = self._cached(key)
         if hit is not None:
             return hit
+        if self._clear(config):
+            ev = self._cache = _Evaluation(key, [], blocks=[])
+            ev.make_state = lambda: self._full_evaluation(config).state
+            return ev
+        return self._full_evaluation(config)
+
+    def _clear(self, config) -> bool:
+        """True if no point can have come within the margin since the pair's clearance was
+        measured: the bound on the motion of its points (:meth:`_motion_bound`, with 1e-6
+        of it and 1e-12 of the coordinates for round-off) stays below the slack."""
+        c = self.clearance
+        if c is None or c.margin != self.margin:
+            return False
+        bound = self._motion_bound(config, c)
+        scale = 1.0 + max(float(np.abs(x).max(initial=0.0)) for x in c.config)
+        return bound * (1.0 + 1e-6) + 1e-12 * scale < c.slack
+
+    def _full_evaluation(self, config) -> _Evaluation:
+        """Locate and evaluate the points; cached under the key after locating (the growth
+        of the candidates changes it)."""
         state = self._empty_state()
+        self.clearance = None
         pts = self._locate(config, state)
-        ev = self._cache = _Evaluation(self._key(config).tobytes(), state, [])
+        ev = self._cache = _Evaluation(self._key(config).tobytes(), [], made=state)
         if pts is None:
             return ev
         res, tr = self._residual(pts, pts.q)
@@ -655,7 +718,7 @@ class _STSPair(_PairBase):
         self.cand = np.zeros(0, np.int64)        # sorted keys point * nc + master cell
         self.cand_xi = np.zeros((0, 2))          # their last projection (warm start)
         self.cand_version = 0
-        self.bound_failed = False                # _all_beyond failed in this step
+        self.bound_failed = False                # _beyond_slack failed in this step
 
     def commit(self, config) -> None:
         """The base's commit; the next step tries the bound of _grow again."""
@@ -709,17 +772,30 @@ class _STSPair(_PairBase):
         return np.sqrt(np.einsum("pck,pck->pc", d, d))
 
     @staticmethod
-    def _all_beyond(r_s: np.ndarray, qm_all: np.ndarray, margin: float) -> bool:
-        """True if no point lies within ``margin`` of any master cell's control-net box, by a
-        bound that needs no box: the box of _box_distance spans at most the net's radius rho
-        about its centroid along each of its axes, so it lies in the ball of radius
-        sqrt(3) rho (a margin of 1e-9 of the sizes covers round-off)."""
+    def _beyond_slack(r_s: np.ndarray, qm_all: np.ndarray, margin: float) -> float:
+        """By how much every point lies beyond ``margin`` of every master cell's control-net
+        box (> 0: all beyond), by a bound that needs no box: the box of _box_distance spans
+        at most the net's radius rho about its centroid along each of its axes, so it lies
+        in the ball of radius sqrt(3) rho (a margin of 1e-9 of the sizes covers round-off)."""
         net = law_forms.control_net(qm_all)
         c = net.sum(axis=1) * (1.0 / 16.0)
         rho = np.sqrt(((net - c[:, None]) ** 2).sum(axis=2)).max(axis=1)
         d = r_s[:, None] - c[None]
         gap = np.sqrt((d * d).sum(axis=2)) - np.sqrt(3.0) * rho[None]
-        return bool(np.all(gap > margin + 1e-9 * (margin + rho.max(initial=0.0))))
+        return float(np.min(gap, initial=np.inf)
+                     - (margin + 1e-9 * (margin + rho.max(initial=0.0))))
+
+    def _clear(self, config) -> bool:
+        """The base's test, while the pair has no candidates and its bound held this step."""
+        return not len(self.cand) and not self.bound_failed and super()._clear(config)
+
+    def _motion_bound(self, config, c: _Clearance) -> float:
+        """How much the slack of _beyond_slack can have shrunk since ``c``: a slave point
+        moves by at most basis_bound x its cells' largest coefficient move, a net point,
+        hence a centroid, by NET_BOUND x the master's, a net's radius by twice that."""
+        ds = _largest_move(config[0], c.config[0])
+        dm = _largest_move(config[1], c.config[1])
+        return self.basis_bound * ds + (1.0 + 2.0 * np.sqrt(3.0)) * _NET_BOUND * dm
 
     def _distances(self, config) -> np.ndarray:
         return self._box_distance(self.slave_points(config[0]), config[1])
@@ -751,14 +827,18 @@ class _STSPair(_PairBase):
         self.cand, self.cand_xi = keys, xi
         self.cand_version += 1
 
-    def _grow(self, r_s: np.ndarray, qm_all: np.ndarray) -> None:
+    def _grow(self, r_s: np.ndarray, qm_all: np.ndarray, config) -> None:
         """Pairs that came within the margin during the step join the candidates (the motion
         exceeded the estimate): their points get the history the search at the start of the
         step would have given them, and the pattern grows. The box distances are skipped
-        while a cheap bound puts every point beyond the margin; once it has failed in a step
-        (points near the master), it is not tried again before the next commit."""
+        while a cheap bound puts every point beyond the margin (without candidates, that
+        bound is the pair's clearance); once it has failed in a step (points near the
+        master), it is not tried again before the next commit."""
         if not self.bound_failed:
-            if self._all_beyond(r_s, qm_all, self.margin):
+            slack = self._beyond_slack(r_s, qm_all, self.margin)
+            if slack > 0.0:
+                if not len(self.cand):
+                    self.clearance = _Clearance(config, self.margin, slack)
                 return
             self.bound_failed = True
         new = np.setdiff1d(self._keys(self._box_distance(r_s, qm_all), self.margin), self.cand,
@@ -875,7 +955,7 @@ class _STSPair(_PairBase):
         """Closest points over the candidates (grown first if the motion outran them)."""
         qs_c, qm_all = config
         r_s = self.slave_points(qs_c)
-        self._grow(r_s, qm_all)
+        self._grow(r_s, qm_all, config)
         m = self.master
         loc_a, fta_all = self._history(state)
         cell, xi = self._search(r_s, qm_all, loc_a)
@@ -988,6 +1068,27 @@ class _STRSPair(_PairBase):
         best = d[np.arange(len(d)), face]
         return np.where(np.isfinite(best), face, -1), best
 
+    def _face_slack(self, rho: np.ndarray) -> float:
+        """How far (body frame) every point could move and still not be near
+        (_select_faces): a point is not, if some face holds it within its extents and
+        beyond the margin, or if no face does both of: within its extents, within the
+        margin. The slack of each is the distance to the nearest of those limits."""
+        d = np.einsum("nfk,fk->nf", rho[:, None, :] - self.fp[None], self.fn) - self.margin
+        u = np.einsum("nfk,fjk->nfj", rho[:, None, :] - self.fp[None], self.ft)
+        out = np.max(np.abs(u) - (self.fh[None] + self.offset), axis=2)   # > 0: outside
+        held_beyond = np.max(np.minimum(-out, d), axis=1)
+        none_near = np.min(np.maximum(out, d), axis=1)
+        return float(np.min(np.maximum(held_beyond, none_near), initial=np.inf))
+
+    def _motion_bound(self, config, c: _Clearance) -> float:
+        """How far a point can have moved in the body frame since ``c``: rho = A^T (r_S -
+        r_c) moves by at most |d r_S| + |d r_c| + ||dA|| |rho|, and ||dA|| <= the sum of
+        the Cardan angles' changes (A is a product of three elementary rotations)."""
+        ds = _largest_move(config[0], c.config[0])
+        dq = config[1] - c.config[1]
+        return self.basis_bound * ds + float(np.linalg.norm(dq[:3])) + \
+            float(np.abs(dq[3:]).sum()) * c.arm
+
     def _key(self, config) -> np.ndarray:
         return np.concatenate([config[0].ravel(), config[1], *self._history_key()])
 
@@ -1005,6 +1106,8 @@ class _STRSPair(_PairBase):
         state.loc[far] = rho_all[far] - dist[far, None] * nf
         found = np.nonzero(near)[0]
         if len(found) == 0:
+            arm = float(np.sqrt(np.max((rho_all * rho_all).sum(axis=1), initial=0.0)))
+            self.clearance = _Clearance(config, self.margin, self._face_slack(rho_all), arm)
             return None
         loc_a, fta_all = self._history(state)
         rho_a = loc_a[found]

@@ -98,7 +98,7 @@ def test_jacobian_matches_finite_differences_strs_moving_body():
     p.committed.f_t[:] = np.linspace(0.0, 4e4, 9)[:, None] * [1.0, 0.5, 0.0]  # some slip
     p.committed.loc[:] += 2e-3
     err = _fd_check(system)
-    s = p.evaluate()[0]
+    s = p.evaluate().state
     assert s.active.sum() > 0 and s.slipping.sum() > 0 and (~s.slipping[s.active]).sum() > 0
     assert err < 1e-6
 
@@ -127,7 +127,7 @@ def _curved_sliding_pair(cells: int):
 def test_jacobian_matches_finite_differences_sts():
     """A curved slave plate pressed into a curved master: master-slave coupling blocks."""
     contact, system, p = _curved_sliding_pair(1)
-    s = p.evaluate()[0]
+    s = p.evaluate().state
     assert s.active.sum() > 0 and s.slipping.sum() > 0
     assert _fd_check(system) < 1e-6
 
@@ -294,7 +294,7 @@ def test_far_points_bound_never_claims_a_point_within_the_margin():
     d = _STSPair._box_distance(pts, q)
     for p in range(0, 200, 7):
         for k in range(6):
-            assert not _STSPair._all_beyond(pts[p:p + 1], q[k:k + 1], d[p, k] * (1 + 1e-12))
+            assert _STSPair._beyond_slack(pts[p:p + 1], q[k:k + 1], d[p, k] * (1 + 1e-12)) <= 0
     net = control_net(q)
     c = net.mean(axis=1)
     rho = np.linalg.norm(net - c[:, None], axis=2).max(axis=1)
@@ -302,8 +302,84 @@ def test_far_points_bound_never_claims_a_point_within_the_margin():
     margin = 0.01
     far = np.all(reach > 1.001 * margin + 1e-6, axis=1)
     assert far.any() and not far.all()
-    assert _STSPair._all_beyond(pts[far], q, margin)
+    assert _STSPair._beyond_slack(pts[far], q, margin) > 0
     assert np.all(d[far] > margin) and np.all(reach <= d + 1e-12)
+
+
+def _skip_claims(p, move, rng, n: int) -> tuple[int, int]:
+    """Apply ``n`` random motions ``move(scale)`` around the pair's clearance; for each the
+    pair skips, check the claim of the skip: the full geometry finds nothing within the
+    margin. (skipped, evaluated) counts."""
+    base = p.clearance
+    skipped = 0
+    for _ in range(n):
+        move(rng.uniform(0.2, 3.0) * base.slack)
+        config = p.configuration()
+        if p._clear(config):
+            skipped += 1
+            if isinstance(p, _STSPair):
+                assert p._beyond_slack(p.slave_points(config[0]), config[1], p.margin) > 0
+            else:
+                face, dist = p._select_faces(p._body_points(config))
+                assert not np.any((face >= 0) & (dist <= p.margin))
+        p.clearance = base
+    return skipped, n - skipped
+
+
+def test_pairs_clear_of_each_other_skip_the_geometry_only_while_it_finds_nothing():
+    """A plate 1 m above another (STS) and a plate ~0.3 m above a rigid box (STRS): an
+    evaluation measures the clearance (slack > 0, no contributions). Under random motions of
+    the plates' coefficients and of the box's position and Cardan angles, of the size of the
+    slack and up to three times it, the pair skips the geometry only where the full geometry
+    would find every point beyond the margin; it skips some and evaluates others. Brought
+    within the margin, it evaluates in full and finds the contact."""
+    rng = np.random.default_rng(11)
+    lower = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="lower")
+    upper = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="upper",
+                  initial=lambda X: ufl.as_vector([X[0], X[1], 1.0]))
+    contact = Contact([lower, upper], [ContactPair("upper", "lower", ContactLaw(EPS, EPS, 0.3))])
+    MonolithicSystem([lower.r, upper.r], [lower.elastic_residual(), upper.elastic_residual()],
+                     [], global_terms=[contact])
+    p = contact._pairs[0]
+    assert p.clearance is not None and p.clearance.slack > 0
+    r0 = upper.r.x.array.copy()
+
+    down = np.zeros(r0.shape)
+    down.reshape(-1, 3)[p.slave.blocks[:, [0, 4, 8, 12]], 2] = -1.0    # positions only
+
+    def move_plate(scale):   # at random, or straight down (the bound's worst direction)
+        d = rng.normal(size=r0.shape) if rng.random() < 0.5 else down
+        upper.r.x.array[:] = r0 + scale * d / np.abs(d).max() / p.basis_bound
+    skipped, evaluated = _skip_claims(p, move_plate, rng, 60)
+    assert skipped > 5 and evaluated > 5
+    upper.r.x.array[:] = r0
+    upper.r.x.array.reshape(-1, 3)[p.slave.blocks[:, [0, 4, 8, 12]], 2] = 0.9 * MAT.thickness
+    rows, _ = contact.contribute(jacobian=False)
+    assert p.clearance is None and p.trial.active.all() and rows
+
+    plate = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="plate",
+                  initial=lambda X: ufl.as_vector([X[0] - 0.25, X[1] - 0.25, 0.8]))
+    hub = RigidBody("hub", 10.0, [1.0, 2.0, 3.0], angles=(0.05, -0.1, 0.2))
+    term = RigidBodyTerm(hub)
+    contact = Contact([plate, RigidSurface.box(term, (1.0, 1.0, 0.5))],
+                      [ContactPair("plate", "hub", ContactLaw(EPS, EPS, 0.3))])
+    MonolithicSystem([plate.r], [plate.elastic_residual()], [], global_terms=[term, contact])
+    p = contact._pairs[0]
+    assert p.clearance is not None and p.clearance.slack > 0
+    q0, b0 = plate.r.x.array.copy(), hub.q.copy()
+
+    down = np.zeros(q0.shape)
+    down.reshape(-1, 3)[p.slave.blocks[:, [0, 4, 8, 12]], 2] = -1.0
+    up = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+
+    def move_both(scale):    # at random, or plate down and box up
+        d, e = (rng.normal(size=q0.shape), rng.normal(size=6)) if rng.random() < 0.5 else \
+            (down, up)
+        plate.r.x.array[:] = q0 + 0.5 * scale * d / np.abs(d).max() / p.basis_bound
+        hub.q[:] = b0 + 0.5 * scale * e / (np.linalg.norm(e[:3]) +
+                                           np.abs(e[3:]).sum() * p.clearance.arm)
+    skipped, evaluated = _skip_claims(p, move_both, rng, 60)
+    assert skipped > 5 and evaluated > 5
 
 
 # -- a plate resting on a rigid plane ----------------------------------------------------
