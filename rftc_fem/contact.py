@@ -17,7 +17,7 @@ commit). The pointwise law is ``forms.contact``. See docs/contact.md.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Callable, Sequence
 
 import numpy as np
@@ -437,6 +437,11 @@ class _Clearance:
     margin: float
     slack: float
     arm: float = 0.0       # STRS: the largest distance of a point from the body's centre
+    scale: float = field(init=False)   # 1 + the largest |coordinate| (round-off)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "scale", 1.0 + max(float(np.abs(x).max(initial=0.0))
+                                                    for x in self.config))
 
 
 def _largest_move(a: np.ndarray, b: np.ndarray) -> float:
@@ -653,9 +658,7 @@ class _PairBase:
         c = self.clearance
         if c is None or c.margin != self.margin:
             return False
-        bound = self._motion_bound(config, c)
-        scale = 1.0 + max(float(np.abs(x).max(initial=0.0)) for x in c.config)
-        return bound * (1.0 + 1e-6) + 1e-12 * scale < c.slack
+        return self._motion_bound(config, c) * (1.0 + 1e-6) + 1e-12 * c.scale < c.slack
 
     def _full_evaluation(self, config) -> _Evaluation:
         """Locate and evaluate the points; cached under the key after locating (the growth
@@ -1016,7 +1019,7 @@ class _STRSPair(_PairBase):
 
     def _distances(self, config) -> np.ndarray:
         """Signed distance (n) of each point to its face (inf: no face)."""
-        face, d = self._select_faces(self._body_points(config))
+        face, d = self._select_faces(*self._face_coordinates(self._body_points(config)))
         return np.where(face >= 0, d, np.inf)
 
     def _set_candidates(self, margin: float) -> None:
@@ -1057,24 +1060,28 @@ class _STRSPair(_PairBase):
     def _master_residual(g: _Geometry, fw: np.ndarray) -> np.ndarray:
         return np.concatenate([-fw, -np.einsum("...nki,...ni->...nk", g.master, fw)], axis=-1)
 
-    def _select_faces(self, rho):
+    def _face_coordinates(self, rho):
+        """Per point and face (body frame): the signed distance d (n, F) from the face's
+        plane along its normal, and the coordinates u (n, F, 2) along its tangents."""
+        r = rho[:, None, :] - self.fp[None]
+        return np.einsum("nfk,fk->nf", r, self.fn), np.einsum("nfk,fjk->nfj", r, self.ft)
+
+    def _select_faces(self, d, u):
         """Per point the face it is closest to / least inside (max signed distance among
-        faces whose extents contain its projection; -1 if none) and that distance."""
-        d = np.einsum("nfk,fk->nf", rho[:, None, :] - self.fp[None], self.fn)
-        u = np.einsum("nfk,fjk->nfj", rho[:, None, :] - self.fp[None], self.ft)
+        faces whose extents contain its projection; -1 if none) and that distance, from
+        the face coordinates (d, u) of _face_coordinates."""
         inside = np.all(np.abs(u) <= self.fh[None] + self.offset, axis=2)
         d = np.where(inside, d, -np.inf)
         face = np.argmax(d, axis=1)
         best = d[np.arange(len(d)), face]
         return np.where(np.isfinite(best), face, -1), best
 
-    def _face_slack(self, rho: np.ndarray) -> float:
+    def _face_slack(self, d, u) -> float:
         """How far (body frame) every point could move and still not be near
         (_select_faces): a point is not, if some face holds it within its extents and
         beyond the margin, or if no face does both of: within its extents, within the
         margin. The slack of each is the distance to the nearest of those limits."""
-        d = np.einsum("nfk,fk->nf", rho[:, None, :] - self.fp[None], self.fn) - self.margin
-        u = np.einsum("nfk,fjk->nfj", rho[:, None, :] - self.fp[None], self.ft)
+        d = d - self.margin
         out = np.max(np.abs(u) - (self.fh[None] + self.offset), axis=2)   # > 0: outside
         held_beyond = np.max(np.minimum(-out, d), axis=1)
         none_near = np.min(np.maximum(out, d), axis=1)
@@ -1097,7 +1104,8 @@ class _STRSPair(_PairBase):
         in closed form; the points within it are evaluated."""
         qs_c, q_c = config
         rho_all = self._body_points(config)
-        face, dist = self._select_faces(rho_all)
+        coords = self._face_coordinates(rho_all)
+        face, dist = self._select_faces(*coords)
         near = (face >= 0) & (dist <= self.margin)
         self._declare(np.unique(self.cell_of[near]))
         far = np.nonzero((face >= 0) & ~near)[0]
@@ -1107,7 +1115,7 @@ class _STRSPair(_PairBase):
         found = np.nonzero(near)[0]
         if len(found) == 0:
             arm = float(np.sqrt(np.max((rho_all * rho_all).sum(axis=1), initial=0.0)))
-            self.clearance = _Clearance(config, self.margin, self._face_slack(rho_all), arm)
+            self.clearance = _Clearance(config, self.margin, self._face_slack(*coords), arm)
             return None
         loc_a, fta_all = self._history(state)
         rho_a = loc_a[found]

@@ -320,7 +320,7 @@ def _skip_claims(p, move, rng, n: int) -> tuple[int, int]:
             if isinstance(p, _STSPair):
                 assert p._beyond_slack(p.slave_points(config[0]), config[1], p.margin) > 0
             else:
-                face, dist = p._select_faces(p._body_points(config))
+                face, dist = p._select_faces(*p._face_coordinates(p._body_points(config)))
                 assert not np.any((face >= 0) & (dist <= p.margin))
         p.clearance = base
     return skipped, n - skipped
