@@ -79,9 +79,13 @@ class MonolithicSystem:
             J = []
             for Fi in residuals:
                 row = []
+                # a residual without the unknown among its coefficients has no block for
+                # it; only the others need the (costly) expansion of the derivative
+                present = ufl.algorithms.extract_coefficients(Fi)
                 for uj in self.unknowns:
-                    dF = ufl.derivative(Fi, uj, ufl.TrialFunction(uj.function_space))
-                    row.append(dF if _nonzero(dF) else None)
+                    dF = ufl.derivative(Fi, uj, ufl.TrialFunction(uj.function_space)) \
+                        if uj in present else None
+                    row.append(dF if dF is not None and _nonzero(dF) else None)
                 J.append(row)
             for i, row in enumerate(J):
                 if row[i] is None:

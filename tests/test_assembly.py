@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 import ufl
+from dolfinx import fem
 from mpi4py import MPI
 
 from forms.plate import PlateMaterial
@@ -68,3 +69,21 @@ def test_residual_off_the_bcs_keeps_the_lifting():
     assert np.array_equal(b.getArray(readonly=True), ref)
     row = system._sizes[0] + 3 * dof    # the moved DOF's row in the block layout
     assert ref[row] != 0.0
+
+
+def test_jacobian_blocks_are_those_of_the_unknowns_each_residual_depends_on():
+    """The block (i, j) exists where residual i varies with unknown j: not where u_j is
+    absent from it, nor where it enters only through a condition (zero derivative)."""
+    msh = rectangle(MPI.COMM_WORLD, 1.0, 1.0, 2, 2)
+    V = compat.function_space(msh, compat.lagrange_element(msh, 1))
+    u = [fem.Function(V) for _ in range(3)]
+    v = ufl.TestFunction(V)
+    dx = ufl.dx(domain=msh)
+    residuals = [
+        (u[0] ** 2 + u[1]) * v * dx,                                              # u0, u1
+        (u[1] + ufl.conditional(ufl.gt(u[2], 0.0), 1.0, 2.0)) * v * dx,           # u1
+        (u[2] + u[0] * u[2]) * v * dx,                                            # u2, u0
+    ]
+    system = MonolithicSystem(u, residuals)
+    present = [[block is not None for block in row] for row in system.J]
+    assert present == [[True, True, False], [False, True, False], [True, False, True]]
