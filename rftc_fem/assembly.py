@@ -83,9 +83,11 @@ class MonolithicSystem:
                 # it; only the others need the (costly) expansion of the derivative
                 present = ufl.algorithms.extract_coefficients(Fi)
                 for uj in self.unknowns:
-                    dF = ufl.derivative(Fi, uj, ufl.TrialFunction(uj.function_space)) \
-                        if uj in present else None
-                    row.append(dF if dF is not None and _nonzero(dF) else None)
+                    if uj not in present:
+                        row.append(None)
+                        continue
+                    dF = ufl.derivative(Fi, uj, ufl.TrialFunction(uj.function_space))
+                    row.append(dF if _nonzero(dF) else None)
                 J.append(row)
             for i, row in enumerate(J):
                 if row[i] is None:
