@@ -125,6 +125,27 @@ def strain_energy_density(eps0, kappa, E, nu, h, alpha=None, T0=None, T1=None):
     return 0.5 * h * ufl.dot(em, ufl.dot(D, em)) + h**3 / 24.0 * ufl.dot(eb, ufl.dot(D, eb))
 
 
+def strain_energy_terms(eps0, kappa, E, nu, h, alpha=None, T0=None, T1=None):
+    """W split as (W_n, W_s, W_b): the membrane energy of the normal strains
+    [eps0_xx, eps0_yy] (with their Poisson coupling), that of the shear strain eps0_xy, and
+    the bending energy; W_n + W_s + W_b = W of :func:`strain_energy_density`. Integrating
+    W_n with fewer points than the others is the selective rule of ``Plate(membrane=
+    "reduced")``."""
+    D = modulus_matrix(E, nu)
+    em = eps0
+    eb = kappa
+    if alpha is not None:
+        if T0 is not None:
+            em = em - alpha * T0
+        if T1 is not None:
+            eb = eb + alpha * T1
+    en = ufl.as_vector([em[0], em[1], 0.0])
+    W_n = 0.5 * h * ufl.dot(en, ufl.dot(D, en))
+    W_s = 0.5 * h * D[2, 2] * em[2] ** 2
+    W_b = h**3 / 24.0 * ufl.dot(eb, ufl.dot(D, eb))
+    return W_n, W_s, W_b
+
+
 def stresses(eps0, kappa, E, nu, h, z, alpha=None, T0=None, T1=None):
     """Plane stress [s_xx, s_yy, s_xy] at height z (Eq. 4 integrand)."""
     D = modulus_matrix(E, nu)

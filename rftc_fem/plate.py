@@ -24,6 +24,8 @@ from .elements import hermite_interpolate, position_space, vertex_dofs, vertex_c
 
 ANCF_SLOTS = ("r", "r_x", "r_y", "r_xy")
 DEFAULT_QUADRATURE = 6  # 4x4 Gauss points: exact for the linear plate's stiffness and mass
+MEMBRANE_RULES = ("full", "reduced")
+REDUCED_MEMBRANE_DEGREE = 3  # 2x2 Gauss points for the normal membrane strains
 
 
 def flat(X):
@@ -63,13 +65,24 @@ class Plate:
     ``initial`` maps material coordinates X (UFL) to the initial 3D configuration; the plate
     is stress free when flat and unstretched (Eq. 6). ``linear`` selects the small-deformation
     model linearised about the initial configuration (the paper's "linear model").
+
+    ``membrane="reduced"`` integrates the energy of the normal membrane strains (eps0_xx,
+    eps0_yy) at 2x2 Gauss points, the shear strain and the bending at ``quadrature_degree``
+    (selective integration; docs/model.md, "Quadrature"). It removes the membrane locking
+    of coarse meshes in bending, but leaves two zero-energy modes where no slope is held
+    (positions zero at every node, uniform in-plane slopes): use it where an edge is
+    clamped.
     """
 
     def __init__(self, msh: dmesh.Mesh, material: PlateMaterial, name: str = "plate",
                  initial: Callable | None = None, linear: bool = False,
-                 quadrature_degree: int = DEFAULT_QUADRATURE) -> None:
+                 quadrature_degree: int = DEFAULT_QUADRATURE, membrane: str = "full") -> None:
         if quadrature_degree < 2:
             raise ValueError(f"quadrature_degree must be >= 2, got {quadrature_degree!r}")
+        if membrane not in MEMBRANE_RULES:
+            raise ValueError(f"membrane integration must be one of {MEMBRANE_RULES}, "
+                             f"got {membrane!r}")
+        self.membrane = membrane
         self.mesh = msh
         self.material = material
         self.name = name
@@ -104,8 +117,17 @@ class Plate:
                                                  self.alpha, T0, T1)
 
     def strain_energy(self) -> ufl.Form:
-        """U = int W dA with the plate's temperatures (functional)."""
-        return self.strain_energy_density(self.r, self.T0, self.T1) * self.dx
+        """U = int W dA with the plate's temperatures (functional); with the reduced
+        membrane rule the normal membrane strains' part is integrated at 2x2 points."""
+        if self.membrane == "full":
+            return self.strain_energy_density(self.r, self.T0, self.T1) * self.dx
+        eps0, kappa = self.strains(self.r)
+        m = self.c
+        W_n, W_s, W_b = plate_forms.strain_energy_terms(eps0, kappa, m.E, m.nu, m.thickness,
+                                                        self.alpha, self.T0, self.T1)
+        dx_n = ufl.Measure("dx", domain=self.mesh,
+                           metadata={"quadrature_degree": REDUCED_MEMBRANE_DEGREE})
+        return W_n * dx_n + (W_s + W_b) * self.dx
 
     def elastic_residual(self) -> ufl.Form:
         """delta q^T Q_e (Eqs. 15-16) as the derivative of the strain energy."""

@@ -23,6 +23,12 @@ def test_quick_run_writes_both_codes_for_every_case(tmp_path):
     # 8 x 2 elements: both within 1e-3 of the elastica tip (measured 3.7e-4 and 1.6e-4)
     assert static["ours"] < 1e-3
     assert static["exudyn"] < 1e-3
+    # 4 x 1: the full rule locks (8.1e-3), the reduced one is nearer the elastica than
+    # Exudyn's reduced-integration element (measured 1.4e-4 against 4.7e-4)
+    coarse = {r["code"]: float(r["error"]) for r in rows
+              if r["case"] == "static" and r["nx"] == "4"}
+    assert coarse["ours-reduced"] < coarse["exudyn"] < coarse["ours"]
+    assert {r["code"] for r in rows if r["case"] == "vibration-nonlinear"} >= {"ours-reduced"}
 
 
 @pytest.mark.slow

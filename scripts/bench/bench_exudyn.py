@@ -28,7 +28,9 @@
 # default) in (b1) and full Newton in (b2), where its modified Newton diverges. Ours: PETSc
 # SNES Newton with MUMPS LU, 4x4 Gauss points, in the time integration the modified Newton
 # of the Sec. 6 plates (the Jacobian kept across steps while it converges,
-# rftc_fem/newton.py; `-rftc_jacobian_reuse no` on the command line: full Newton).
+# rftc_fem/newton.py; `-rftc_jacobian_reuse no` on the command line: full Newton). In (a)
+# and (b2) ours also runs as `ours-reduced`: the normal membrane strains at 2x2 points
+# (`Plate(membrane="reduced")`, selective integration against membrane locking).
 #
 # Timing (serial, `time.perf_counter`): `solve_s` is the static solve, or the time
 # integration including the initial accelerations. Model building is `setup_s` (ours: mesh,
@@ -84,6 +86,7 @@ from rftc_fem.simulation import Simulation, solve_static  # noqa: E402
 GEOMETRY = dict(L=1.0, b=0.25, h=0.01, E=70e9, nu=0.0, rho=2700.0)
 ALPHA_STATIC = 1.5  # P L^2 / EI of (a) and of the release in (b2)
 ALPHA_LINEAR = 0.01  # release of (b1)
+OURS = {"full": "ours", "reduced": "ours-reduced"}  # our code's name per membrane rule
 COLUMNS = ["case", "code", "nx", "ny", "spp", "dofs", "error", "value", "reference",
            "solve_s", "setup_s", "jit_cold_s", "newton_its", "steps", "status"]
 INSTALL_HINT = ("bench_exudyn.py needs the Python package 'exudyn' (Exudyn's "
@@ -157,10 +160,11 @@ def _material() -> PlateMaterial:
 class OurCantilever:
     """The tip-loaded cantilever plate on an nx x ny mesh (forms built, not yet solved)."""
 
-    def __init__(self, nx: int, ny: int) -> None:
+    def __init__(self, nx: int, ny: int, membrane: str = "full") -> None:
         g = GEOMETRY
         L, b = g["L"], g["b"]
-        self.plate = plate = Plate(rectangle(MPI.COMM_WORLD, L, b, nx, ny), _material())
+        self.plate = plate = Plate(rectangle(MPI.COMM_WORLD, L, b, nx, ny), _material(),
+                                   membrane=membrane)
         self.bcs = [plate.fix(plate.vertices_where(lambda x: np.isclose(x[0], 0.0)))]
         dr = ufl.TestFunction(plate.V)
         ds_tip = plate.edge_measure(lambda x: np.isclose(x[0], L))
@@ -213,27 +217,29 @@ def without_jit(run):
 
 
 @without_jit
-def ours_static(nx: int, ny: int, alpha: float, steps: int) -> dict:
-    """Row of case (a) for our plate."""
+def ours_static(nx: int, ny: int, alpha: float, steps: int, membrane: str = "full") -> dict:
+    """Row of case (a) for our plate (``membrane``: the rule of the normal membrane strains,
+    code "ours" or "ours-reduced")."""
     t0 = time.perf_counter()
-    c = OurCantilever(nx, ny)
+    c = OurCantilever(nx, ny, membrane)
     setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     st = c.solve_static(alpha, steps)
     solve = time.perf_counter() - t0
-    return dict(code="ours", nx=nx, ny=ny, dofs=c.static.size, tip=c.tip(), solve_s=solve,
+    return dict(code=OURS[membrane], nx=nx, ny=ny, dofs=c.static.size, tip=c.tip(),
+                solve_s=solve,
                 setup_s=setup, newton_its=st.newton_iterations, steps=st.steps,
                 status=st.status)
 
 
 @without_jit
 def ours_dynamic(nx: int, ny: int, alpha: float, spp: int, periods: float, rho_inf: float,
-                 steps: int, predictor: str = "velocity") -> dict:
+                 steps: int, predictor: str = "velocity", membrane: str = "full") -> dict:
     """Tip history after release from the static deflection under alpha (our plate);
     ``predictor``: Newton's start in each step (rftc_fem/integrators.py)."""
     T1 = 1.0 / f1_euler_bernoulli()
     t0 = time.perf_counter()
-    c = OurCantilever(nx, ny)
+    c = OurCantilever(nx, ny, membrane)
     c.solve_static(alpha, steps)  # pre-deflection (not timed; same in both codes)
     c.prepare_dynamics(rho_inf)
     setup = time.perf_counter() - t0
@@ -250,7 +256,8 @@ def ours_dynamic(nx: int, ny: int, alpha: float, spp: int, periods: float, rho_i
                      newton_options={"jacobian_reuse": "yes"})
     st = sim.run(0.0, periods * T1, T1 / spp)
     solve = time.perf_counter() - t0
-    return dict(code="ours", nx=nx, ny=ny, spp=spp, dofs=c.dynamic.size, t=np.array(ts),
+    return dict(code=OURS[membrane], nx=nx, ny=ny, spp=spp, dofs=c.dynamic.size,
+                t=np.array(ts),
                 w=np.array(ws), solve_s=solve, setup_s=setup, newton_its=st.newton_iterations,
                 steps=st.steps, status=st.status)
 
@@ -381,6 +388,7 @@ def case_static(meshes, steps: int) -> list[dict]:
     rows = []
     for nx, ny in meshes:
         for run in (lambda: ours_static(nx, ny, ALPHA_STATIC, steps),
+                    lambda: ours_static(nx, ny, ALPHA_STATIC, steps, "reduced"),
                     lambda: exudyn_static(nx, ny, ALPHA_STATIC, steps, True),
                     lambda: exudyn_static(nx, ny, ALPHA_STATIC, steps, False)):
             r = run()
@@ -417,6 +425,8 @@ def case_nonlinear(grid, reference_run, rho_inf: float, steps: int,
     rows = []
     for (nx, ny), spp in grid:
         for r in (ours_dynamic(nx, ny, ALPHA_STATIC, spp, 1.0, rho_inf, steps, predictor),
+                  ours_dynamic(nx, ny, ALPHA_STATIC, spp, 1.0, rho_inf, steps, predictor,
+                               "reduced"),
                   exudyn_dynamic(nx, ny, ALPHA_STATIC, spp, 1.0, rho_inf, steps, False)):
             t, w = r.pop("t"), r.pop("w")
             err = np.abs(w - np.interp(t, ref["t"], ref["w"])).max() / scale
@@ -460,6 +470,7 @@ def plot(rows: list[dict], path: Path) -> None:
              ("vibration-nonlinear", "(b2) release from w = 0.41 L, 1 period",
               "max |w - w_ref| / max |w_ref|")]
     styles = {"ours": ("o-", "C0", "ours (DOLFINx, BFS 48-DOF)"),
+              "ours-reduced": ("D-.", "C2", "ours, normal membrane strains at 2x2 points"),
               "exudyn": ("s--", "C3", "Exudyn ANCFThinPlate, reduced int."),
               "exudyn-full": ("^:", "C1", "Exudyn ANCFThinPlate, full 5x5 Gauss")}
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
@@ -518,7 +529,7 @@ def main(static_meshes, linear_grid, nonlinear_grid, reference_run, periods_line
     rows += case_linear(linear_grid, periods_linear, rho_inf, steps)
     rows += case_nonlinear(nonlinear_grid, reference_run, rho_inf, steps, predictor_nonlinear)
     for r in rows:
-        if r["code"] == "ours":
+        if r["code"] in OURS.values():
             r["jit_cold_s"] = jit_s
     out = Path(out)
     write_csv(rows, out / "bench_exudyn.csv")

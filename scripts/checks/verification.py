@@ -34,7 +34,7 @@ from rftc_fem.analysis import BETA_L, crossing_frequency
 from rftc_fem.assembly import MonolithicSystem
 from rftc_fem.integrators import AlphaParameters, GeneralizedAlpha
 from rftc_fem.newton import NewtonSolver
-from rftc_fem.plate import Plate, rectangle
+from rftc_fem.plate import MEMBRANE_RULES, Plate, rectangle
 from rftc_fem.probes import PlateProbes
 from rftc_fem.simulation import Simulation, solve_static
 
@@ -56,11 +56,11 @@ def _material(p: dict) -> PlateMaterial:
 def plate_under_pressure(a: float = 1.0, b: float = 1.0, h: float = 0.01, E: float = 1e9,
                          nu: float = 0.3, q: float = 1.0, nx: int = 16, ny: int = 16,
                          linear: bool = False, support: str = "clamped",
-                         quadrature_degree: int = 6) -> dict:
+                         quadrature_degree: int = 6, membrane: str = "full") -> dict:
     """Centre deflection of a clamped or simply supported plate under uniform pressure."""
     mat = PlateMaterial(E=E, nu=nu, rho=1.0, thickness=h)
     plate = Plate(rectangle(MPI.COMM_WORLD, a, b, nx, ny), mat, linear=linear,
-                  quadrature_degree=quadrature_degree)
+                  quadrature_degree=quadrature_degree, membrane=membrane)
     on_x = lambda x: np.isclose(x[0], 0.0) | np.isclose(x[0], a)  # noqa: E731
     on_y = lambda x: np.isclose(x[1], 0.0) | np.isclose(x[1], b)  # noqa: E731
     if support == "clamped":
@@ -94,11 +94,12 @@ def plate_under_pressure(a: float = 1.0, b: float = 1.0, h: float = 0.01, E: flo
 # arc of radius L / (2 pi turns): one turn brings the tip back to the root.
 def cantilever_moment(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: float = 1e9,
                       nu: float = 0.0, turns: float = 1.0, nx: int = 16, ny: int = 1,
-                      steps: int = 20, quadrature_degree: int = 6) -> dict:
+                      steps: int = 20, quadrature_degree: int = 6,
+                      membrane: str = "full") -> dict:
     """Tip (free-edge midpoint) of a cantilever strip under an end moment."""
     mat = PlateMaterial(E=E, nu=nu, rho=1.0, thickness=h)
     plate = Plate(rectangle(MPI.COMM_WORLD, L, b, nx, ny), mat,
-                  quadrature_degree=quadrature_degree)
+                  quadrature_degree=quadrature_degree, membrane=membrane)
     bcs = [plate.fix(plate.vertices_where(lambda x: np.isclose(x[0], 0.0)))]
     ds_tip = plate.edge_measure(lambda x: np.isclose(x[0], L))
     r_prev = fem.Function(plate.V)
@@ -140,7 +141,8 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
                          dt: float | None = None, t_end: float | None = None,
                          periods: float = 10.0, rho_inf: float = 1.0, tip_ratio: float = 1e-3,
                          out: Path | None = None, progress: bool = False,
-                         quadrature_degree: int = 6, tol: float | None = None) -> dict:
+                         quadrature_degree: int = 6, tol: float | None = None,
+                         membrane: str = "full") -> dict:
     """First frequency and energy drift of a cantilever strip in free vibration.
 
     ``tol``: local error tolerance (m) of the adaptive step (dt is then the largest step)."""
@@ -149,7 +151,8 @@ def cantilever_vibration(L: float = 1.0, b: float = 0.1, h: float = 0.01, E: flo
     f_ref = BETA_L[0]**2 / (2.0 * np.pi * L**2) * np.sqrt(mat.bending_stiffness / (rho * h))
     dt = 1.0 / (50.0 * f_ref) if dt is None else dt
     t_end = periods / f_ref if t_end is None else t_end
-    plate = Plate(rectangle(comm, L, b, nx, ny), mat, quadrature_degree=quadrature_degree)
+    plate = Plate(rectangle(comm, L, b, nx, ny), mat, quadrature_degree=quadrature_degree,
+                  membrane=membrane)
     bcs = [plate.fix(plate.vertices_where(lambda x: np.isclose(x[0], 0.0)))]
     dr = ufl.TestFunction(plate.V)
     ds_tip = plate.edge_measure(lambda x: np.isclose(x[0], L))
@@ -336,6 +339,9 @@ def from_command_line() -> dict:
     p.add_argument("--tol", type=cli.positive, help="adaptive step: local error tolerance (m)")
     p.add_argument("--linear", action="store_true", help="small-deformation plate model")
     p.add_argument("--quadrature-degree", type=cli.count)
+    p.add_argument("--membrane", choices=MEMBRANE_RULES,
+                   help="integration of the normal membrane strains: full (default) or "
+                        "reduced (2x2 points: no membrane locking; clamped cases)")
     p.add_argument("--check", action="store_true",
                    help="compare with the closed form; exit status 1 outside the tolerance")
     p.add_argument("--check-tol", type=cli.positive,
