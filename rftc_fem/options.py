@@ -25,7 +25,7 @@ from forms.plate import PlateMaterial
 
 from . import cli
 from .model import COUPLINGS
-from .plate import Plate, rectangle
+from .plate import MEMBRANE_RULES, Plate, rectangle
 from .shadow import MAX_CHANGE
 from .tables import SEC6_PLATE, SEC62_FLUX, TABLE1
 from .thermal import DEFAULT_SPACE, SPACES
@@ -84,6 +84,10 @@ def add_plate_arguments(p: argparse.ArgumentParser, nx: int, ny: int) -> None:
     g.add_argument("--ny", type=cli.count, default=ny, help="elements across the width")
     g.add_argument("--model", choices=("linear", "nonlinear"), default="nonlinear",
                    help="plate model (small-deformation or ANCF Kirchhoff)")
+    g.add_argument("--membrane", choices=MEMBRANE_RULES, default="full",
+                   help="integration of the normal membrane strains: full (4x4 points) or "
+                        "reduced (2x2: no membrane locking on coarse meshes; for plates with a "
+                        "clamped edge, docs/model.md 'Quadrature')")
     add_integration_arguments(g)
 
 
@@ -186,6 +190,8 @@ def thermal_material(args: argparse.Namespace) -> ThermalMaterial:
 
 
 def build_plate(comm: MPI.Comm, args: argparse.Namespace, name: str = "plate") -> Plate:
-    """The l x b plate of the parsed flags (nx x ny cells, --model linear or nonlinear)."""
+    """The l x b plate of the parsed flags (nx x ny cells, --model linear or nonlinear,
+    --membrane full or reduced)."""
     return Plate(rectangle(comm, args.length, args.width, args.nx, args.ny),
-                 plate_material(args), name=name, linear=args.model == "linear")
+                 plate_material(args), name=name, linear=args.model == "linear",
+                 membrane=args.membrane)

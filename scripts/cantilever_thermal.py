@@ -78,7 +78,8 @@ def main(args: argparse.Namespace) -> dict:
                     f"{args.flux} flux", ["w at P (m)"])],
         switches={"model": args.model, "flux": args.flux, "thermal_model": args.thermal_model,
                   "heat_variant": args.heat_variant, "temperature_space": args.temperature_space,
-                  "coupling": args.coupling, "nx": args.nx, "ny": args.ny, "q_t": args.q_t,
+                  "coupling": args.coupling, "nx": args.nx, "ny": args.ny,
+                  "membrane": args.membrane, "q_t": args.q_t,
                   "incidence_deg": args.incidence, "sun_azimuth_deg": args.sun_azimuth,
                   "sun_direction": sun.direction, "rho_inf": args.rho_inf,
                   "theta": args.theta})

@@ -73,7 +73,8 @@ def main(args: argparse.Namespace) -> dict:
                     ["w at P (m)"])],
         switches={"model": args.model, "thermal_model": args.thermal_model,
                   "heat_variant": args.heat_variant, "temperature_space": args.temperature_space,
-                  "coupling": args.coupling, "nx": args.nx, "ny": args.ny, "q_t": args.q_t,
+                  "coupling": args.coupling, "nx": args.nx, "ny": args.ny,
+                  "membrane": args.membrane, "q_t": args.q_t,
                   "incidence_deg": args.incidence, "rho_inf": args.rho_inf,
                   "theta": args.theta})
     # ## Checks against the closed forms of the header (valid without emission)

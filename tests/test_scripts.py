@@ -38,6 +38,20 @@ def test_clamped_plate_serial_and_two_ranks_agree(tmp_path):
 
 
 @pytest.mark.mpi
+def test_reduced_membrane_rule_meets_the_closed_form_serially_and_on_two_ranks(tmp_path):
+    """--membrane reduced on the clamped plate: within --check's 1e-3 of Timoshenko's centre
+    deflection (measured 8.1e-5 on 8 x 8), the same on one rank and two."""
+    args = ("checks/verification", "clamped-plate", "--membrane", "reduced", "--nx", "8",
+            "--ny", "8", "--check")
+    run_script(*args, "--out", str(tmp_path / "s"))
+    run_script(*args, "--out", str(tmp_path / "p"), ranks=2)
+    ss, sp = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("s", "p"))
+    assert ss["parameters"]["membrane"] == "reduced"
+    assert ss["check"]["value"] < 1e-3
+    assert abs(sp["result"]["w_center"] / ss["result"]["w_center"] - 1.0) < 1e-10
+
+
+@pytest.mark.mpi
 def test_vibration_history_serial_and_two_ranks_agree(tmp_path):
     args = ["cantilever-vibration", "--quick", "--no-progress"]
     run_script("checks/verification", *args, "--out", str(tmp_path / "s"))
