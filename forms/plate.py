@@ -112,9 +112,8 @@ def linear_strains(u, R):
     return eps0, kappa
 
 
-def strain_energy_density(eps0, kappa, E, nu, h, alpha=None, T0=None, T1=None):
-    """W of the module docstring (from Eqs. 4, 5, 9, 10); alpha = [alpha_x, alpha_y, 0]."""
-    D = modulus_matrix(E, nu)
+def elastic_strains(eps0, kappa, alpha=None, T0=None, T1=None):
+    """The mechanical parts (eps0 - alpha T0, kappa + alpha T1) of the strains (Eqs. 9, 10)."""
     em = eps0
     eb = kappa
     if alpha is not None:
@@ -122,6 +121,13 @@ def strain_energy_density(eps0, kappa, E, nu, h, alpha=None, T0=None, T1=None):
             em = em - alpha * T0
         if T1 is not None:
             eb = eb + alpha * T1
+    return em, eb
+
+
+def strain_energy_density(eps0, kappa, E, nu, h, alpha=None, T0=None, T1=None):
+    """W of the module docstring (from Eqs. 4, 5, 9, 10); alpha = [alpha_x, alpha_y, 0]."""
+    D = modulus_matrix(E, nu)
+    em, eb = elastic_strains(eps0, kappa, alpha, T0, T1)
     return 0.5 * h * ufl.dot(em, ufl.dot(D, em)) + h**3 / 24.0 * ufl.dot(eb, ufl.dot(D, eb))
 
 
@@ -132,13 +138,7 @@ def strain_energy_terms(eps0, kappa, E, nu, h, alpha=None, T0=None, T1=None):
     W_n with fewer points than the others is the selective rule of ``Plate(membrane=
     "reduced")``."""
     D = modulus_matrix(E, nu)
-    em = eps0
-    eb = kappa
-    if alpha is not None:
-        if T0 is not None:
-            em = em - alpha * T0
-        if T1 is not None:
-            eb = eb + alpha * T1
+    em, eb = elastic_strains(eps0, kappa, alpha, T0, T1)
     en = ufl.as_vector([em[0], em[1], 0.0])
     W_n = 0.5 * h * ufl.dot(en, ufl.dot(D, en))
     W_s = 0.5 * h * D[2, 2] * em[2] ** 2
