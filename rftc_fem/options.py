@@ -8,6 +8,8 @@
 - :func:`add_plate_arguments`: the Sec. 6 plate scenes (material, heat model, mesh).
 - :func:`add_flux_arguments`, :func:`apply_flux`: the two heat loads of Sec. 6.2.
 - :func:`add_satellite_arguments`: the Sec. 7 satellite and array (Table 1, model switches).
+- :func:`add_membrane_argument`: the membrane rule of plates with a clamped edge (the Sec. 6
+  plates, the satellite's array; not the deployment's hinged panels).
 - :func:`plate_material`, :func:`thermal_material`, :func:`build_plate`: what the parsed
   flags describe.
 
@@ -84,11 +86,17 @@ def add_plate_arguments(p: argparse.ArgumentParser, nx: int, ny: int) -> None:
     g.add_argument("--ny", type=cli.count, default=ny, help="elements across the width")
     g.add_argument("--model", choices=("linear", "nonlinear"), default="nonlinear",
                    help="plate model (small-deformation or ANCF Kirchhoff)")
-    g.add_argument("--membrane", choices=MEMBRANE_RULES, default="full",
+    add_membrane_argument(g)
+    add_integration_arguments(g)
+
+
+def add_membrane_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """--membrane: the plate's rule for its normal membrane strains (``Plate(membrane=)``), in
+    the scenes whose plates have a clamped edge (the Sec. 6 plates, the satellite's array)."""
+    p.add_argument("--membrane", choices=MEMBRANE_RULES, default="full",
                    help="integration of the normal membrane strains: full (4x4 points) or "
                         "reduced (2x2: no membrane locking on coarse meshes; for plates with a "
                         "clamped edge, docs/model.md 'Quadrature')")
-    add_integration_arguments(g)
 
 
 def add_integration_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:

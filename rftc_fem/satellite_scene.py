@@ -37,7 +37,8 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
                     args.nx, args.ny, rho_inf=args.rho_inf, prescribed_motion=prescribed_motion,
                     release_at=release_at, hub_mass=args.hub_mass,
                     hub_inertia=tuple(args.hub_inertia),
-                    shadowing=args.shadow == "on", shadow_change=args.shadow_change)
+                    shadowing=args.shadow == "on", shadow_change=args.shadow_change,
+                    membrane=args.membrane)
     plate = sat.parts.plate
     sampler = PlateSampler(plate, plate.von_mises(0.5 * plate.material.thickness))
 
@@ -59,7 +60,8 @@ def run(args: argparse.Namespace, out: Path, scene: str, plots: Sequence[Plot],
         plots=plots,
         switches={"model": args.model, "solar_angle_deg": args.solar_angle,
                   "specific_heat": args.specific_heat, "damping": args.damping,
-                  "nx": args.nx, "ny": args.ny, "rho_inf": args.rho_inf,
+                  "nx": args.nx, "ny": args.ny, "membrane": args.membrane,
+                  "rho_inf": args.rho_inf,
                   "heat_variant": args.heat_variant, "theta": args.theta,
                   "shadow": args.shadow, "shadow_change": args.shadow_change,
                   "sun_rise_s": args.sun_rise, "coupling": args.coupling,

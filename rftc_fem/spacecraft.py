@@ -38,7 +38,8 @@ class HubArray:
 def hub_and_array(comm: MPI.Comm, material: PlateMaterial, length: float = 8.0,
                   width: float = 1.0, nx: int = 16, ny: int = 2, hub_size: float = 2.0,
                   hub_mass: float = 2000.0, hub_inertia=(200.0, 200.0, 200.0),
-                  linear: bool = False, quadrature_degree: int = 6) -> HubArray:
+                  linear: bool = False, quadrature_degree: int = 6,
+                  membrane: str = "full") -> HubArray:
     """Table 1 satellite: cube hub centred at the origin, array along +x from the face x =
     hub_size/2, centred in y, in the plane z = 0; its material x runs from root to tip."""
     if not hub_size > 0:
@@ -49,7 +50,8 @@ def hub_and_array(comm: MPI.Comm, material: PlateMaterial, length: float = 8.0,
         return ufl.as_vector([x0 + X[0], X[1] - 0.5 * width, 0.0])
 
     plate = Plate(rectangle(comm, length, width, nx, ny), material, name="array",
-                  initial=initial, linear=linear, quadrature_degree=quadrature_degree)
+                  initial=initial, linear=linear, quadrature_degree=quadrature_degree,
+                  membrane=membrane)
     hub = RigidBody("hub", hub_mass, hub_inertia)
     term = RigidBodyTerm(hub)
     clamp = Clamp(plate, 0, plate.vertices_where(lambda x: np.isclose(x[0], 0.0)), term)
@@ -118,7 +120,7 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
               prescribed_motion=None, release_at: float | None = None,
               hub_mass: float = 2000.0, hub_inertia=(200.0, 200.0, 200.0),
               shadowing: bool = False, shadow_change: float = MAX_CHANGE,
-              prefix: str = "rftc_") -> Satellite:
+              membrane: str = "full", prefix: str = "rftc_") -> Satellite:
     """Table 1 satellite with the array's ``heat`` model (rftc | rfct | rfc).
 
     ``prescribed_motion(t) -> (position, angles)`` holds the hub on a given trajectory
@@ -130,10 +132,11 @@ def satellite(comm: MPI.Comm, material: PlateMaterial, heat: HeatModel, length: 
     (``shadow_change``: ``ShadowCaster.max_change`` of the adaptive step). The
     sun rises as ``heat.sun_rise`` says (``thermal.ThermalPlate``). Probes: P at the array's
     free corner (P.w in the hub frame, Eq. 53; P.T0, P.T1), hub.vz, hub.wy (body-frame angular
-    velocity about y_c), plus the clamp's constraint residual.
+    velocity about y_c), plus the clamp's constraint residual. ``membrane``: the array's
+    membrane rule (``Plate``).
     """
     parts = hub_and_array(comm, material, length, width, nx, ny, hub_mass=hub_mass,
-                          hub_inertia=hub_inertia)
+                          hub_inertia=hub_inertia, membrane=membrane)
     plate, hub = parts.plate, parts.hub
     if prescribed_motion is not None:
         for k in range(6):

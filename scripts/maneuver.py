@@ -56,6 +56,7 @@ def from_command_line() -> dict:
     p = cli.parser("Maneuvering satellite with a solar array (Sec. 7.1.3)", "maneuver",
                    t_end=300.0, dt=0.05)
     options.add_satellite_arguments(p)
+    options.add_membrane_argument(p)
     p.add_argument("--t-b", type=cli.positive, default=200.0, help="end of the maneuver (s)")
     p.add_argument("--omega-s", type=cli.finite, default=np.pi / 50.0, help="omega_s (rad/s)")
     p.add_argument("--t-s", type=cli.positive, default=None,

@@ -94,6 +94,7 @@ def from_command_line() -> dict:
     p = cli.parser("Satellite with a solar array in sunlight (Sec. 7.1.1-7.1.2)",
                    "satellite_array", t_end=100.0, dt=0.05)
     options.add_satellite_arguments(p)
+    options.add_membrane_argument(p)
     p.add_argument("--study", action="store_true", help="the parameter sweeps of Fig. 15")
     args = cli.parse(p, quick=dict(t_end=2.0, nx=8, ny=1, write_every=20))
     if args.study:

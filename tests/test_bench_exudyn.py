@@ -41,5 +41,5 @@ def test_quick_maneuver_agrees_between_the_codes(tmp_path):
     assert (tmp_path / "bench_exudyn_maneuver.png").stat().st_size > 0
     with open(tmp_path / "bench_exudyn_maneuver.csv") as f:
         rows = list(csv.DictReader(f))
-    assert {r["code"] for r in rows} == {"ours", "exudyn"}
+    assert {r["code"] for r in rows} == {"ours", "ours-reduced", "exudyn"}
     assert all(r["status"] == "completed" and float(r["error"]) < 1e-2 for r in rows), rows

@@ -60,6 +60,27 @@ def test_maneuver_follows_prescribed_rate(tmp_path):
         assert (tmp_path / png).stat().st_size > 1000
 
 
+def test_reduced_membrane_rule_lifts_the_locking_of_the_quick_maneuver(tmp_path):
+    """The quick maneuver (t_b = 16 s: the hub spins up in 2 s, max |w_P| = 0.53 m) on its
+    8 x 1 array with --membrane full and reduced, against the full rule on 32 x 4 cells (same
+    steps, so the time error cancels). Measured: full 9.8e-3, reduced 8.6e-4 of max |w_P|
+    (the reduced rule on 32 x 4 is 6.5e-5 from the reference)."""
+    P = {}
+    for name, args in (("full", ()), ("reduced", ()), ("reference", ("--nx", "32", "--ny", "4"))):
+        rule = "reduced" if name == "reduced" else "full"
+        run_script("maneuver", "--quick", "--no-progress", "--model", "rfc", "--membrane", rule,
+                   *args, "--out", str(tmp_path / name))
+        s = json.loads((tmp_path / name / "summary.json").read_text())
+        assert s["status"] == "completed" and s["membrane"] == rule
+        assert s["max_constraint_residual"] < 1e-8
+        P[name] = np.genfromtxt(tmp_path / name / "probes.csv", delimiter=",", names=True,
+                                deletechars="")["P.w"]
+    scale = np.abs(P["reference"]).max()
+    err = {k: np.abs(P[k] - P["reference"]).max() / scale for k in ("full", "reduced")}
+    assert err["reduced"] < 2e-3 < err["full"], err
+    assert err["reduced"] < err["full"] / 4.0, err
+
+
 def test_maneuver_releases_the_hub_after_t_b(tmp_path):
     """--after-t-b release (the paper's, the default) against hold: the same run up to t_b
     (quick: 16 s); after it the released hub turns with the array's vibration, the held one

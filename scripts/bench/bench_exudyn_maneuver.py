@@ -9,7 +9,8 @@
 # - Ours: `scripts/maneuver.py --model rfc --damping 0`, the scene as a user runs it (the hub
 #   a prescribed rigid body, the clamp by multipliers); time = the run's `wall_time_s` (the
 #   time loop with the probes written every step, no field output), forms compiled by a
-#   warm-up run beforehand.
+#   warm-up run beforehand; also as `ours-reduced`, with `--membrane reduced` (the array's
+#   normal membrane strains at 2x2 points: no membrane locking on the coarse meshes).
 # - Exudyn: `ObjectANCFThinPlate` on `shells.ShellMesh` (NodePointSlope12: r, r_x, r_y);
 #   the root nodes' 9 coordinates held by CoordinateConstraints whose offsets are the rigid
 #   clamp's displacement A(beta(t)) v - v (v: the node's reference position or slope, A the
@@ -52,16 +53,20 @@ from rftc_fem.tables import TABLE1
 T_B = 200.0                          # the maneuver of Sec. 7.1.3; t_s = t_b / 8
 HUB_HALF = 0.5 * TABLE1["hub_size"]  # the array's root on the hub face x = 1 m
 RHO_INF = 0.6                        # the scenes' default
+OURS = {"full": "ours", "reduced": "ours-reduced"}  # our code's name per membrane rule
 
 
-def ours(out: Path, nx: int, ny: int, dt: float, t_end: float) -> dict:
-    """One run of scripts/maneuver.py (RFC, no damping): wall time and P.w history."""
+def ours(out: Path, nx: int, ny: int, dt: float, t_end: float,
+         membrane: str = "full") -> dict:
+    """One run of scripts/maneuver.py (RFC, no damping; ``membrane``: the array's membrane
+    rule, code "ours" or "ours-reduced"): wall time and P.w history."""
+    code = OURS[membrane]
     r = run_script("maneuver.py", ["--model", "rfc", "--damping", 0, "--nx", nx, "--ny", ny,
                                    "--dt", dt, "--t-end", t_end, "--t-b", T_B,
-                                   "--rho-inf", RHO_INF, "--pictures",
-                                   "--write-every", 10**6], out / f"ours_{nx}x{ny}_{dt:g}")
+                                   "--rho-inf", RHO_INF, "--membrane", membrane, "--pictures",
+                                   "--write-every", 10**6], out / f"{code}_{nx}x{ny}_{dt:g}")
     s = r.summary
-    return dict(code="ours", nx=nx, ny=ny, dt=dt, dofs=s["dofs"], t=r.probes["t"],
+    return dict(code=code, nx=nx, ny=ny, dt=dt, dofs=s["dofs"], t=r.probes["t"],
                 w=r.probes["P.w"], solve_s=s["wall_time_s"], steps=s["steps"],
                 newton_its=s["newton_iterations"], status=s["status"])
 
@@ -146,7 +151,7 @@ def plot(rows: list[dict], path: Path, t_end: float) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.5, 4.8))
-    for code, style in (("ours", "o-"), ("exudyn", "s--")):
+    for code, style in (("ours", "o-"), ("ours-reduced", "D-."), ("exudyn", "s--")):
         for k, mesh in enumerate(sorted({(r["nx"], r["ny"]) for r in rows})):
             pts = sorted((r["solve_s"], r["error"], r["dt"]) for r in rows
                          if r["code"] == code and (r["nx"], r["ny"]) == mesh
@@ -192,6 +197,7 @@ def main() -> None:
     out = Path(args.out)
     print(f"exudyn {exudyn.__version__}", flush=True)
     ours(out, 2, 1, 0.2, 0.4)                 # warm-up: our kernels compiled
+    ours(out, 2, 1, 0.2, 0.4, "reduced")
     exudyn_run(2, 1, 0.2, 0.4, args.exudyn_atol)
     nx_ref, ny_ref = (2 * max(m[0] for m in args.meshes), 2 * max(m[1] for m in args.meshes))
     ref = ours(out, nx_ref, ny_ref, min(args.dts) / 4.0, args.t_end)
@@ -202,12 +208,13 @@ def main() -> None:
     for nx, ny in args.meshes:
         for dt in args.dts:
             for r in (ours(out, nx, ny, dt, args.t_end),
+                      ours(out, nx, ny, dt, args.t_end, "reduced"),
                       exudyn_run(nx, ny, dt, args.t_end, args.exudyn_atol)):
                 t, w = r.pop("t"), r.pop("w")
                 r["error"] = float(np.abs(w - np.interp(t, ref["t"], ref["w"])).max()
                                    / scale) if r["status"] == "completed" else float("nan")
                 rows.append(r)
-                print(f"  {r['code']:7s} {nx:3d}x{ny:<2d} dt={dt:<6g} dofs={r['dofs']:5d} "
+                print(f"  {r['code']:12s} {nx:3d}x{ny:<2d} dt={dt:<6g} dofs={r['dofs']:5d} "
                       f"error={r['error']:.3e} wall={r['solve_s']:7.2f} s "
                       f"newton/step={r['newton_its'] / max(r['steps'], 1):.2f} {r['status']}",
                       flush=True)
