@@ -174,7 +174,7 @@ def parse(p: argparse.ArgumentParser, argv: Sequence[str] | None = None,
           check: Callable[[argparse.Namespace], None] | None = None) -> argparse.Namespace:
     """Parse and check the flags, then claim --out; nothing is written before all passed.
 
-    ``quick``: values used with --quick for every option still at its default; ``check``:
+    ``quick``: values used with --quick for every option not on the command line; ``check``:
     cross-checks of the script (raise :class:`UsageError`) after the common ones (dt <=
     t_end). PETSc options (``-rftc_...`` and :data:`PETSC_GLOBAL`) go to PETSc's database.
     """
@@ -185,7 +185,7 @@ def parse(p: argparse.ArgumentParser, argv: Sequence[str] | None = None,
     _check_petsc_values(petsc)
     _state["traceback"] = args.traceback
     if quick:
-        apply_quick(p, args, **quick)
+        apply_quick(p, args, argv, **quick)
     dt, t_end = getattr(args, "dt", None), getattr(args, "t_end", None)
     if dt is not None and t_end is not None and dt > t_end:
         raise UsageError(f"argument --dt: {dt:g} s is longer than --t-end {t_end:g} s")
@@ -260,13 +260,17 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def apply_quick(p: argparse.ArgumentParser, args: argparse.Namespace, **values) -> None:
-    """With --quick, use ``values`` for every option still at its default (an explicit
-    option on the command line wins)."""
+def apply_quick(p: argparse.ArgumentParser, args: argparse.Namespace,
+                argv: Sequence[str] | None = None, **values) -> None:
+    """With --quick, use ``values`` for every option not given in ``argv`` (default: the
+    command line): an explicit option wins, also one given at its default value."""
     if not args.quick:
         return
+    argv = list(sys.argv[1:] if argv is None else argv)
+    flags = {a.dest: a.option_strings for a in p._actions}
     for key, value in values.items():
-        if getattr(args, key) == p.get_default(key):
+        given = any(arg == f or arg.startswith(f + "=") for f in flags[key] for arg in argv)
+        if not given:
             setattr(args, key, value)
 
 

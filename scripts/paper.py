@@ -1174,11 +1174,17 @@ DRAWING_SCRIPTS = frozenset({"satellite_array", "maneuver", "deploy_array"})
 
 
 def arguments(name: str, run: Run, quick: bool) -> list[str]:
-    """The script's arguments for run ``name``. A full run of a drawing script draws only the
+    """The script's arguments for run ``name``. A quick run leaves out the full run's length
+    (--t-end): --quick or the run's quick arguments set it, and an option given on the
+    command line would win over --quick. A full run of a drawing script draws only the
     pictures that the figures take from it (about a second each, 124 by the scripts'
     defaults against the 10 the figures show)."""
     if quick:
-        return [*run.args, "--quick", *run.quick]
+        args = list(run.args)
+        while "--t-end" in args:
+            k = args.index("--t-end")
+            del args[k:k + 2]
+        return [*args, "--quick", *run.quick]
     if run.script not in DRAWING_SCRIPTS:
         return list(run.args)
     times = sorted({t for fig in FIGURES for r, t in fig.pictures if r == name})

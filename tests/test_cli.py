@@ -321,3 +321,24 @@ def test_plot_of_a_stopped_run_says_so(tmp_path, monkeypatch):
     io.plot_probes(history, tmp_path / "b.png", ["P.w"], "Plate", stopped_at=0.1)
     titles = [f.axes[0].get_title() for f in figures]
     assert titles == ["Plate", "Plate (stopped at t = 0.1 s)"]
+
+
+def test_quick_leaves_an_option_given_on_the_command_line_even_at_its_default(tmp_path):
+    """--quick replaces the options not given; one given, also at its default value (--nx 16,
+    --t-end=10), stays as given."""
+    p = cli.parser("quick values", "quick_test", t_end=10.0, dt=0.1)
+    p.add_argument("--nx", type=cli.count, default=16)
+    quick = dict(nx=8, t_end=1.0)
+
+    def parse(*argv):
+        return cli.parse(p, [*argv, "--out", str(tmp_path / str(len(list(tmp_path.iterdir()))))],
+                         quick=quick)
+
+    a = parse("--quick")
+    assert (a.nx, a.t_end) == (8, 1.0)
+    a = parse("--quick", "--nx", "16")
+    assert (a.nx, a.t_end) == (16, 1.0)
+    a = parse("--quick", "--t-end=10", "--nx", "4")
+    assert (a.nx, a.t_end) == (4, 10.0)
+    a = parse("--nx", "16")
+    assert (a.nx, a.t_end) == (16, 10.0)

@@ -44,7 +44,11 @@ def test_full_runs_draw_only_the_pictures_the_figures_show(paper):
             assert sorted(float(a) for a in args[k + 1:]) == sorted(shown.get(name, ())), name
         else:
             assert "--pictures" not in args
-        assert paper.arguments(name, run, quick=True) == [*run.args, "--quick", *run.quick]
+        # a quick run: the run's arguments without the full length, then its quick ones
+        quick = paper.arguments(name, run, quick=True)
+        k = quick.index("--quick")
+        assert "--t-end" not in quick[:k] and quick[k + 1:] == list(run.quick), name
+        assert len(quick[:k]) == len(run.args) - 2 * run.args.count("--t-end"), name
 
 
 @pytest.mark.serial
