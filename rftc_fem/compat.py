@@ -10,6 +10,7 @@ import os
 import shlex
 import subprocess
 import sysconfig
+from pathlib import Path
 
 import numpy as np
 import basix
@@ -250,6 +251,13 @@ def _jit(jit: dict | None) -> dict:
 
 
 @_compiler_output_at_debug
+def jit_cache_dir() -> Path:
+    """DOLFINx's JIT cache directory (``get_parameters``, renamed ``get_options``)."""
+    from dolfinx import jit
+    get = getattr(jit, "get_options", None) or jit.get_parameters
+    return Path(get()["cache_dir"])
+
+
 def form(f, options: dict | None = None, jit: dict | None = None):
     """Compile a UFL form (or nested list of forms); None entries stay None.
 

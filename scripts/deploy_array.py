@@ -175,7 +175,8 @@ def from_command_line() -> dict:
     g.add_argument("--mu-d", type=cli.nonnegative, default=None,
                    help="dynamic friction coefficient (default: --mu-s)")
     g.add_argument("--contact-points", type=cli.count, default=3,
-                   help="slave points per cell and direction (Gauss)")
+                   help="slave points per cell and direction (Gauss); on the default 4 x 2 "
+                        "cells the panel-satellite contact needs 5 (docs/deployment.md)")
     g.add_argument("--hinge-band", type=cli.nonnegative, default=None,
                    help="width (m) along each hinge left out of contact (default 1.5 h/sin(theta0))")
 

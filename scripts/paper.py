@@ -762,6 +762,12 @@ RUNS["s72_face_desc"] = Run("deploy_array", ("--stowed", "face_desc", *T72_STUDY
 RUNS["s72_face_desc_sts_only"] = Run("deploy_array", ("--stowed", "face_desc", "--strs", "off",
                                                       *T72_STUDY), ("--t-end", "1"), cost=10)
 REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 numbers
+# the panel-satellite contact resolved: on the default 4 x 2 cells its 3 x 3 points per cell
+# miss it; 5 x 5 points find it, as 8 x 2 and 16 x 4 cells do (docs/deployment.md, 'The mesh
+# and the deployment's claims'); the claims that rest on it (7.2-a, 7.2.1-c) take these two
+RUNS["s72_contact_points5"] = Run("deploy_array", ("--contact-points", "5", "--t-end", "120"),
+                                  cost=45)
+RESOLVED_72 = ("s72_contact_points5", "s72_basic_nx8")
 # the same run with the kernels' sums in IEEE order: after the drive stops the held array
 # amplifies round-off (docs/deployment.md), so the numbers taken after it carry the spread
 # over this twin and the half step
@@ -796,10 +802,13 @@ FIGURES.append(Figure("fig28_drives", "Fig. 28: x and v_x of P, three drive spee
                         Curve("s72_slow", "P.vx", "slow", ":"))))))
 
 
-def _shadow_exit(run: str, refined: tuple[str, ...] = ()):
+def _shadow_exit(run: str, refined: tuple[str, ...] = (), also: tuple[str, ...] = ()):
+    """First light of P on ``run``, its error the spread over ``refined``; ``also``: runs
+    listed in the measure only."""
     def evaluate(h: "Histories") -> Outcome:
         # |T1_P| over the time all runs cover (the refined ones end with the drive)
-        t_common = min(float(h.xy(r, "P.T1")[0][-1]) for r in (run, *refined) if r in h)
+        t_common = min(float(h.xy(r, "P.T1")[0][-1]) for r in (run, *refined, *also)
+                       if r in h)
 
         def magnitude(r: str) -> tuple[np.ndarray, np.ndarray]:
             t, T1 = window(*h.xy(r, "P.T1"), None, t_common)
@@ -811,8 +820,11 @@ def _shadow_exit(run: str, refined: tuple[str, ...] = ()):
         tp = spread(base, others.values())
         expect, tol = 50.0, 10.0                 # the paper's "t < 50 s", +- 20 %
         runs = ", ".join(f"{r} {m.value:.3g} s" for r, m in others.items())
+        listed = ", ".join(f"{r} {first_time(*magnitude(r), level).value:.3g} s"
+                           for r in also if r in h)
         measure = f"T1_P first exceeds 1 % of its peak at t = {tp} s" + \
-            (f" ({run} {base.value:.3g} s, {runs})" if others else "")
+            (f" ({run} {base.value:.3g} s, {runs})" if others else "") + \
+            (f"; not resolving the panel-satellite contact: {listed}" if listed else "")
         if tp.error > tol:
             return Outcome(measure, "not testable", "the refined runs differ by more than the "
                            "tolerance: the time is not converged")
@@ -823,14 +835,13 @@ def _shadow_exit(run: str, refined: tuple[str, ...] = ()):
 CLAIMS.append(Claim(
     "7.2-a", "Sec. 7.2, Fig. 22", "for t < 50 s, the temperature gradient at point P has a zero "
     "value: P is in the shadow region", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
-    _shadow_exit("s72_basic", REFINED_72),
-    reason="the time P is first lit depends on the mesh: the measure lists the default "
-           "4 x 2 cells per panel, the half step and 8 x 2 cells, and the last differs by "
-           "more than the tolerance. A run on 16 x 4 cells per panel to 120 s (docs/"
-           "deployment.md, 'The mesh and the deployment's claims'; 28 min, outside make paper) "
-           "agrees with 8 x 2 within 5 %, not with the default: the default mesh lights P too "
-           "early, and on the finer meshes P is lit only after the paper's 50 s + 20 %. The "
-           "paper's s0 read literally lights P within seconds (row 7.2-a-s0)"))
+    _shadow_exit("s72_contact_points5", RESOLVED_72[1:], also=("s72_basic",)),
+    reason="P is first lit only after the paper's 50 s + 20 % on every run that resolves the "
+           "panel-satellite contact (row 7.2.1-c): the default 4 x 2 cells with 5 x 5 contact "
+           "points per cell and 8 x 2 cells (the measure), and 16 x 4 cells (docs/"
+           "deployment.md, 'The mesh and the deployment's claims'). With the default 3 x 3 "
+           "points the 4 x 2 panels miss the satellite face and P is lit early (the measure's "
+           "last run). The paper's s0 read literally lights P within seconds (row 7.2-a-s0)"))
 CLAIMS.append(Claim(
     "7.2-a-s0", "Sec. 7.2, Fig. 22, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
     "stowed against the satellite face so that D starts at s0 = 0.25 L^P cos(theta0/2); "
@@ -997,29 +1008,29 @@ CLAIMS.append(Claim(
 
 
 def _both_elements(h: "Histories") -> Outcome:
-    runs = ["s72_basic", *(r for r in REFINED_72 if r in h)]
+    """Both forces on the runs that resolve the panel-satellite contact (RESOLVED_72); the
+    default run is listed beside them."""
+    runs = [r for r in (*RESOLVED_72, "s72_basic") if r in h]
     peaks = {r: (float(np.max(h[r]["sts.force"])), float(np.max(h[r]["strs.force"])))
              for r in runs}
-    shown = {r: sts > 0 and strs > 0 for r, (sts, strs) in peaks.items()}
+    shown = {r: sts > 0 and strs > 0 for r, (sts, strs) in peaks.items() if r in RESOLVED_72}
     measure = "peak normal force STS / STRS: " + "; ".join(
         f"{r} {sts:.3g} / {strs:.3g} N" for r, (sts, strs) in peaks.items())
     if len(set(shown.values())) > 1:
-        return Outcome(measure, "not testable", "the refined runs disagree: not converged")
-    return Outcome(measure, verdict(shown["s72_basic"]))
+        return Outcome(measure, "not testable", "the runs resolving the contact disagree")
+    return Outcome(measure, verdict(all(shown.values())))
 
 
 CLAIMS.append(Claim(
     "7.2.1-c", "Sec. 7.2.1", "the deployment requires a combination of STS and STRS contact "
     "elements to avoid mutual penetration", "both the panel-panel (STS) and the panel-satellite "
     "(STRS) force are non-zero at some time", _both_elements,
-    reason="it depends on the mesh (the measure gives each run's peak forces). On the "
-           "default 4 x 2 cells per panel nothing approaches the satellite: panels 1-2 fold "
-           "down into the triangle A-P-B at once, STS keeps it from inverting, and a run "
-           "without STRS is unchanged (row 7.2.1-c-sts); on 8 x 2 cells STRS engages, and on "
-           "16 x 4 (docs/deployment.md, 'The mesh and the deployment's claims') it engages with "
-           "a larger force: on the finer meshes both elements act, as the paper says, and the "
-           "default mesh is too coarse for this claim. Row 7.2.1-c-s0 gives the paper's s0 "
-           "read literally"))
+    reason="measured on the runs that resolve the panel-satellite contact (4 x 2 cells "
+           "with 5 x 5 contact points per cell, 8 x 2 cells; and 16 x 4 cells, docs/"
+           "deployment.md, 'The mesh and the deployment's claims'). With the default 3 x 3 points per cell the 4 x 2 panels miss the "
+           "satellite face (the measure's last run): panels 1-2 fold down into the triangle "
+           "A-P-B at once, STS keeps it from inverting, and a run without STRS is unchanged "
+           "(row 7.2.1-c-sts). Row 7.2.1-c-s0 gives the paper's s0 read literally"))
 
 
 def _strs_needed(both: str, sts_only: str):
@@ -1044,8 +1055,8 @@ CLAIMS.append(Claim(
     "penetrate the satellite)", "the run with STS only (`--strs off`, 60 s) against the "
     "default: min x_B, x_P < 0.99 m without STRS, and STS active with both",
     _strs_needed("s72_basic", "s72_sts_only"),
-    reason="on the default mesh nothing approaches the satellite (see 7.2.1-c, which also "
-           "shows that the 8 x 2 mesh differs)"))
+    reason="with the default 3 x 3 contact points per cell nothing approaches the satellite "
+           "(see 7.2.1-c: with the contact resolved, STRS does act)"))
 CLAIMS.append(Claim(
     "7.2.1-c-s0", "Sec. 7.2.1, Fig. 23, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
     "stowed against the satellite face; `--stowed face_desc`, 60 s)", "as 7.2.1-c-sts, on the "

@@ -72,7 +72,7 @@ from dolfinx import fem  # noqa: E402
 from mpi4py import MPI  # noqa: E402
 
 from forms.plate import PlateMaterial  # noqa: E402
-from rftc_fem import cli  # noqa: E402
+from rftc_fem import cli, compat  # noqa: E402
 from rftc_fem.analysis import BETA_L, crossing_frequency  # noqa: E402
 from rftc_fem.assembly import MonolithicSystem  # noqa: E402
 from rftc_fem.integrators import PREDICTORS, AlphaParameters, GeneralizedAlpha, \
@@ -199,8 +199,7 @@ class OurCantilever:
 
 def _jit_count() -> int:
     """Number of compiled kernels (.so) in DOLFINx's JIT cache directory."""
-    from dolfinx import jit
-    return sum(1 for _ in Path(jit.get_parameters()["cache_dir"]).glob("**/*.so"))
+    return sum(1 for _ in compat.jit_cache_dir().glob("**/*.so"))
 
 
 def without_jit(run):
