@@ -250,7 +250,6 @@ def _jit(jit: dict | None) -> dict:
     return {"cffi_extra_compile_args": jit_compile_args(), "timeout": 600, **(jit or {})}
 
 
-@_compiler_output_at_debug
 def jit_cache_dir() -> Path:
     """DOLFINx's JIT cache directory (``get_parameters``, renamed ``get_options``)."""
     from dolfinx import jit
@@ -258,6 +257,7 @@ def jit_cache_dir() -> Path:
     return Path(get()["cache_dir"])
 
 
+@_compiler_output_at_debug
 def form(f, options: dict | None = None, jit: dict | None = None):
     """Compile a UFL form (or nested list of forms); None entries stay None.
 
