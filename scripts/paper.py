@@ -1027,7 +1027,8 @@ CLAIMS.append(Claim(
     "(STRS) force are non-zero at some time", _both_elements,
     reason="measured on the runs that resolve the panel-satellite contact (4 x 2 cells "
            "with 5 x 5 contact points per cell, 8 x 2 cells; and 16 x 4 cells, docs/"
-           "deployment.md, 'The mesh and the deployment's claims'). With the default 3 x 3 points per cell the 4 x 2 panels miss the "
+           "deployment.md, 'The mesh and the deployment's claims'). With the default 3 x 3 "
+           "points per cell the 4 x 2 panels miss the "
            "satellite face (the measure's last run): panels 1-2 fold down into the triangle "
            "A-P-B at once, STS keeps it from inverting, and a run without STRS is unchanged "
            "(row 7.2.1-c-sts). Row 7.2.1-c-s0 gives the paper's s0 read literally"))
