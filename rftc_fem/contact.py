@@ -7,8 +7,8 @@
 ``Simulation``: ``update()`` commits the history (contact point P_a, tangential traction
 f_Ta) of every slave point, ``restore()`` drops the step's trial state.
 
-Slave points are the Gauss points (``points_per_axis``² per cell) of the slave plate's cells
-owned by this rank. The master of an STS pair is a plate whose whole configuration is
+Slave points are the Gauss points (``points_per_axis``² per cell, or a pair's own ``points``)
+of the slave plate's cells owned by this rank. The master of an STS pair is a plate whose whole configuration is
 gathered on every rank (allgather) so the closest point may lie in any cell; the master of an
 STRS pair is a ``RigidSurface`` (planar faces fixed in a rigid body's frame). Only the
 (slave point, master cell) pairs within the step's motion of each other are projected and
@@ -120,6 +120,8 @@ class ContactPair:
     exclude: Callable[[np.ndarray], np.ndarray] | None = None
     """Slave points whose material coordinates (n, 2) it marks True take no part (e.g. the
     band along a hinge where the stowed panels are closer than their thickness)."""
+    points: int | None = None
+    """Slave points per cell and direction of this pair (None: the Contact's)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.law, ContactLaw):
@@ -128,6 +130,9 @@ class ContactPair:
             raise ValueError(f"contact pair {self.label!r}: side must be +1 or -1, got {self.side!r}")
         if self.slave == self.master:
             raise ValueError(f"contact pair {self.label!r}: slave and master are the same body")
+        if self.points is not None and (int(self.points) != self.points or self.points < 1):
+            raise ValueError(f"contact pair {self.label!r}: points must be a positive integer, "
+                             f"got {self.points!r}")
 
     @property
     def label(self) -> str:
@@ -231,8 +236,7 @@ class Contact:
             if not isinstance(self.bodies[p.slave], Plate):
                 raise ValueError(f"contact pair {p.label!r}: the slave {p.slave!r} must be a plate")
         self.pairs = list(pairs)
-        self.quad_points, self.quad_weights = _gauss(int(points_per_axis))
-        self.basis = law_forms.bfs_basis(self.quad_points[:, 0], self.quad_points[:, 1])[0]
+        self.points_per_axis = int(points_per_axis)
         self.system = None
         self._pairs: list[_PairBase] = []
         self._pressure: dict[str, fem.Function] = {}
@@ -339,6 +343,7 @@ class Contact:
                     np.any(p.trial.active != p.committed.active):
                 h = min(h, self.omega_dt_max / self.penalty_frequency(p.pair.label))
         return h
+
     def state(self) -> dict[str, np.ndarray]:
         """The committed history of every pair (checkpoint): per slave point its master
         location, tangential traction, gap, traction and active / slipping flags."""
@@ -508,19 +513,21 @@ class _PairBase:
     def __init__(self, pair: ContactPair, slave: _PlateCells, owner: Contact) -> None:
         self.pair, self.slave, self.owner = pair, slave, owner
         self.law = pair.law
-        ng = len(owner.quad_weights)
+        self.quad_points, quad_weights = _gauss(pair.points or owner.points_per_axis)
+        basis = law_forms.bfs_basis(self.quad_points[:, 0], self.quad_points[:, 1])[0]
+        ng = len(quad_weights)
         self.n_cells = len(slave.blocks)
         self.n_points = self.n_cells * ng
         self.cell_of = np.repeat(np.arange(self.n_cells), ng)
         self.gauss_of = np.tile(np.arange(ng), self.n_cells)
-        self.weights = np.tile(owner.quad_weights * slave.area, self.n_cells)
+        self.weights = np.tile(quad_weights * slave.area, self.n_cells)
         if pair.exclude is not None and self.n_points:
-            X = slave.X0[self.cell_of] + owner.quad_points[self.gauss_of] @ slave.J.T
+            X = slave.X0[self.cell_of] + self.quad_points[self.gauss_of] @ slave.J.T
             keep = ~np.asarray(pair.exclude(X), dtype=bool)
             self.cell_of, self.gauss_of = self.cell_of[keep], self.gauss_of[keep]
             self.weights = self.weights[keep]
             self.n_points = int(keep.sum())
-        self.NS = owner.basis[self.gauss_of]                       # (n, 16)
+        self.NS = basis[self.gauss_of]                             # (n, 16)
         self.committed: _State | None = None
         self._trial: _State | _Evaluation | None = None
         # |r_S(q + dq) - r_S(q)| <= basis_bound * max |dq| (coefficient vectors)

@@ -46,6 +46,11 @@ def test_law_refuses_bad_parameters(name, value):
         ContactLaw(**kw)
 
 
+def test_pair_points_must_be_a_positive_integer():
+    with pytest.raises(ValueError, match="points must be a positive integer"):
+        ContactPair("plate", "ground", ContactLaw(EPS, EPS, 0.3), points=0)
+
+
 def test_pair_naming_missing_body_is_refused():
     plate = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 1, 1), MAT, name="panel")
     ground = RigidSurface.plane(cc.fixed_body("ground"))
@@ -262,7 +267,7 @@ def test_candidates_found_within_a_step_get_the_history_of_its_start():
     upper.r.x.scatter_forward()
     contact.contribute(jacobian=False)
     assert p.trial.active.all()
-    X = p.slave.X0[p.cell_of] + contact.quad_points[p.gauss_of] @ p.slave.J.T
+    X = p.slave.X0[p.cell_of] + p.quad_points[p.gauss_of] @ p.slave.J.T
     assert np.abs(p.committed.loc - X).max() < 1e-12
     assert np.allclose(-p.trial.g_n, 0.5e-3, rtol=1e-9)
 
@@ -383,14 +388,16 @@ def test_pairs_clear_of_each_other_skip_the_geometry_only_while_it_finds_nothing
 
 
 # -- a plate resting on a rigid plane ----------------------------------------------------
-def test_resting_plate_penetration():
-    """Static: penetration rho h g / eps_N, normal force = weight."""
+@pytest.mark.parametrize("points", [None, 2, 5])
+def test_resting_plate_penetration(points):
+    """Static: penetration rho h g / eps_N, normal force = weight, on the Contact's 3 x 3
+    points per cell or on a pair's own (the weights of any Gauss rule sum to the area)."""
     h = MAT.thickness
     plate = Plate(rectangle(MPI.COMM_WORLD, 0.5, 0.5, 2, 2), MAT, name="plate",
                   initial=lambda X: ufl.as_vector([X[0], X[1], h / 2]))
     ground = cc.fixed_body("ground")
     contact = Contact([plate, RigidSurface.plane(ground)],
-                      [ContactPair("plate", "ground", ContactLaw(EPS, EPS, 0.3))])
+                      [ContactPair("plate", "ground", ContactLaw(EPS, EPS, 0.3), points=points)])
     dr = ufl.TestFunction(plate.V)
     F = plate.elastic_residual() - gravity_work(ufl.as_vector([0, 0, -G]), dr, MAT.rho, h) * plate.dx
     system = MonolithicSystem([plate.r], [F], [], global_terms=[ground, contact])
@@ -401,12 +408,48 @@ def test_resting_plate_penetration():
     pen = MAT.rho * h * G / EPS
     assert abs(-s["min_gap"] / pen - 1.0) < 0.01
     assert abs(s["normal_force"][2] / (MAT.rho * h * G * 0.25) - 1.0) < 1e-8
-    assert s["active"] == 36
+    assert s["active"] == 4 * (points or 3) ** 2
     # the XDMF contact pressure (DG0): the weight per area in every owned cell
     p = contact.pressure("plate").x.array[:plate.mesh.topology.index_map(2).size_local]
     assert np.abs(p / (MAT.rho * h * G) - 1.0).max() < 1e-8
     with pytest.raises(ValueError, match="no plate named"):
         contact.pressure("ground")
+
+
+def _hinged_on_a_face(points: int, L: float, phi: float) -> dict:
+    """One L x L cell whose edge x = 0 lies on the plane z = 0 (a hinge on the face), the
+    plate at angle ``phi`` to the face normal: the contact of that state (no solve)."""
+    plate = Plate(rectangle(MPI.COMM_WORLD, L, L, 1, 1), MAT, name="plate",
+                  initial=lambda X: ufl.as_vector([X[0] * np.sin(phi), X[1], X[0] * np.cos(phi)]))
+    ground = cc.fixed_body("ground")
+    contact = Contact([plate, RigidSurface.plane(ground)],
+                      [ContactPair("plate", "ground", ContactLaw(EPS, EPS, 0.3), points=points)])
+    system = MonolithicSystem([plate.r], [plate.elastic_residual()], [],
+                              global_terms=[ground, contact])
+    system.gather(system.x)
+    system.residual(None, system.x, system.b)
+    contact.update()
+    return contact.summary()
+
+
+def test_a_plate_folding_onto_a_face_about_a_hinge_on_it():
+    """The panel-satellite contact of Sec. 7.2 (docs/deployment.md): a plate hinged on a face
+    meets it within (h/2) / cos(phi) of the hinge line, phi its angle to the face normal. With
+    that strip 0.08 of the cell, the 3 x 3 Gauss points (the first at 0.113) miss it and the
+    5 x 5 points (the first at 0.047) find it, with the force eps_N sum w (h/2 - s cos phi)
+    of the points in the strip."""
+    L, h = 0.3125, MAT.thickness
+    phi = np.arccos(0.5 * h / (0.08 * L))
+    assert _hinged_on_a_face(3, L, phi)["active"] == 0
+    s = _hinged_on_a_face(5, L, phi)
+    x, w = np.polynomial.legendre.leggauss(5)
+    t, w = 0.5 * (x + 1.0) * L, 0.5 * w * L                  # 1D points and weights on [0, L]
+    depth = 0.5 * h - t * np.cos(phi)
+    inside = depth > 0
+    assert s["active"] == 5 * int(inside.sum()) == 5
+    force = EPS * (w[inside] @ depth[inside]) * L             # the 5 points along the hinge
+    assert abs(s["normal_force"][2] / force - 1.0) < 1e-6
+    assert abs(-s["min_gap"] / depth.max() - 1.0) < 1e-6
 
 
 # -- inclined plane: stick and slide ---------------------------------------------------
