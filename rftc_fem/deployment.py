@@ -114,13 +114,14 @@ class Deployment:
 class ContactSettings:
     """The contact of Sec. 7.2: STS between adjacent panels and, with ``strs``, STRS of
     panels 1-2 against the satellite (a 2 m box), with ``law`` (Eqs. 20-28; the paper's
-    eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3), ``points``^2 slave points per cell, and
-    the band of width ``hinge_band`` (m, None: 1.5 h / sin(theta_0)) along each hinge left
-    out."""
+    eps_N = eps_T = 1e5 N/m^3, mu_s = mu_d = 0.3), ``points``^2 slave points per cell
+    (``strs_points``^2 against the satellite), and the band of width ``hinge_band`` (m,
+    None: 1.5 h / sin(theta_0)) along each hinge left out."""
 
     law: ContactLaw = field(default_factory=lambda: ContactLaw(
         eps_n=SEC72["eps_n"], eps_t=SEC72["eps_t"], mu_s=SEC72["mu_s"], mu_d=SEC72["mu_d"]))
     points: int = 3
+    strs_points: int = 5
     hinge_band: float | None = None
     strs: bool = True
 
@@ -150,7 +151,11 @@ def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
                                  exclude=lambda X: X[:, 0] < band))
     surface = RigidSurface.box(sat_term, half_sizes=(1.0, 1.0, 1.0))
     if settings.strs:
-        pairs += [ContactPair(p.name, surface.name, law) for p in panels[:2]]
+        # panel 1 meets the face where it folds toward it about A, within (h/2) tan(phi) of
+        # the hinge line (phi: its angle to the face normal); 3 x 3 points per cell lie
+        # beyond that strip, 5 x 5 sample it (docs/deployment.md)
+        pairs += [ContactPair(p.name, surface.name, law, points=settings.strs_points)
+                  for p in panels[:2]]
     return Contact([*panels, surface], pairs, points_per_axis=settings.points)
 
 
@@ -250,7 +255,8 @@ def deployment(comm: MPI.Comm, material, heat: HeatModel | None = None,
         cl = contact_term.pairs[0].law
         switches.update({"strs": "on" if contact.strs else "off", "eps_n": cl.eps_n,
                          "eps_t": cl.eps_t, "mu_s": cl.mu_s, "mu_d": cl.mu_d,
-                         "contact_points": contact.points, "hinge_band": band})
+                         "contact_points": contact.points,
+                         "strs_points": contact.strs_points, "hinge_band": band})
     return Deployment(geo, panels, thermals, sat, scene.terms(), hinges, wires, drv, sim,
                       sim.system.size, names, sample, shadow, switches, contact_term)
 

@@ -96,7 +96,7 @@ def main(args: argparse.Namespace) -> dict:
                      coupling=args.coupling)
     law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
                      mu_d=args.mu_s if args.mu_d is None else args.mu_d)
-    contact = ContactSettings(law, points=args.contact_points, hinge_band=args.hinge_band,
+    contact = ContactSettings(law, points=args.contact_points, strs_points=args.strs_points, hinge_band=args.hinge_band,
                               strs=args.strs == "on") if args.contact == "on" else None
     scene = deployment(comm, plate_mat, heat, geo, contact, nx=args.nx, ny=args.ny,
                        drive_name=args.drive,
@@ -175,8 +175,10 @@ def from_command_line() -> dict:
     g.add_argument("--mu-d", type=cli.nonnegative, default=None,
                    help="dynamic friction coefficient (default: --mu-s)")
     g.add_argument("--contact-points", type=cli.count, default=3,
-                   help="slave points per cell and direction (Gauss); on the default 4 x 2 "
-                        "cells the panel-satellite contact needs 5 (docs/deployment.md)")
+                   help="slave points per cell and direction (Gauss) of the panel-panel pairs")
+    g.add_argument("--strs-points", type=cli.count, default=5,
+                   help="... of the panel-satellite pairs: the contact lies near the hinge A, "
+                        "which 3 miss on the default 4 x 2 cells (docs/deployment.md)")
     g.add_argument("--hinge-band", type=cli.nonnegative, default=None,
                    help="width (m) along each hinge left out of contact (default 1.5 h/sin(theta0))")
 

@@ -762,12 +762,6 @@ RUNS["s72_face_desc"] = Run("deploy_array", ("--stowed", "face_desc", *T72_STUDY
 RUNS["s72_face_desc_sts_only"] = Run("deploy_array", ("--stowed", "face_desc", "--strs", "off",
                                                       *T72_STUDY), ("--t-end", "1"), cost=10)
 REFINED_72 = ("s72_basic_dt", "s72_basic_nx8")     # error bars of the Sec. 7.2 numbers
-# the panel-satellite contact resolved: on the default 4 x 2 cells its 3 x 3 points per cell
-# miss it; 5 x 5 points find it, as 8 x 2 and 16 x 4 cells do (docs/deployment.md, 'The mesh
-# and the deployment's claims'); the claims that rest on it (7.2-a, 7.2.1-c) take these two
-RUNS["s72_contact_points5"] = Run("deploy_array", ("--contact-points", "5", "--t-end", "120"),
-                                  cost=45)
-RESOLVED_72 = ("s72_contact_points5", "s72_basic_nx8")
 # the same run with the kernels' sums in IEEE order: after the drive stops the held array
 # amplifies round-off (docs/deployment.md), so the numbers taken after it carry the spread
 # over this twin and the half step
@@ -835,13 +829,12 @@ def _shadow_exit(run: str, refined: tuple[str, ...] = (), also: tuple[str, ...] 
 CLAIMS.append(Claim(
     "7.2-a", "Sec. 7.2, Fig. 22", "for t < 50 s, the temperature gradient at point P has a zero "
     "value: P is in the shadow region", "first time |T1_P| exceeds 1 % of its peak (50 s +- 20 %)",
-    _shadow_exit("s72_contact_points5", RESOLVED_72[1:], also=("s72_basic",)),
-    reason="P is first lit only after the paper's 50 s + 20 % on every run that resolves the "
-           "panel-satellite contact (row 7.2.1-c): the default 4 x 2 cells with 5 x 5 contact "
-           "points per cell and 8 x 2 cells (the measure), and 16 x 4 cells (docs/"
-           "deployment.md, 'The mesh and the deployment's claims'). With the default 3 x 3 "
-           "points the 4 x 2 panels miss the satellite face and P is lit early (the measure's "
-           "last run). The paper's s0 read literally lights P within seconds (row 7.2-a-s0)"))
+    _shadow_exit("s72_basic", REFINED_72),
+    reason="P is first lit after the paper's 50 s + 20 %: panel 1 folds about A toward the "
+           "satellite face, which stops it (STRS, row 7.2.1-c) and holds P in the shade of "
+           "panels 1-2 until the drive lifts them off (docs/deployment.md, 'The "
+           "panel-satellite contact'). The paper's s0 read literally lights P within seconds "
+           "(row 7.2-a-s0)"))
 CLAIMS.append(Claim(
     "7.2-a-s0", "Sec. 7.2, Fig. 22, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
     "stowed against the satellite face so that D starts at s0 = 0.25 L^P cos(theta0/2); "
@@ -1008,12 +1001,11 @@ CLAIMS.append(Claim(
 
 
 def _both_elements(h: "Histories") -> Outcome:
-    """Both forces on the runs that resolve the panel-satellite contact (RESOLVED_72); the
-    default run is listed beside them."""
-    runs = [r for r in (*RESOLVED_72, "s72_basic") if r in h]
+    """Both forces on the default run and its refined twins (REFINED_72)."""
+    runs = [r for r in ("s72_basic", *REFINED_72) if r in h]
     peaks = {r: (float(np.max(h[r]["sts.force"])), float(np.max(h[r]["strs.force"])))
              for r in runs}
-    shown = {r: sts > 0 and strs > 0 for r, (sts, strs) in peaks.items() if r in RESOLVED_72}
+    shown = {r: sts > 0 and strs > 0 for r, (sts, strs) in peaks.items()}
     measure = "peak normal force STS / STRS: " + "; ".join(
         f"{r} {sts:.3g} / {strs:.3g} N" for r, (sts, strs) in peaks.items())
     if len(set(shown.values())) > 1:
@@ -1025,13 +1017,10 @@ CLAIMS.append(Claim(
     "7.2.1-c", "Sec. 7.2.1", "the deployment requires a combination of STS and STRS contact "
     "elements to avoid mutual penetration", "both the panel-panel (STS) and the panel-satellite "
     "(STRS) force are non-zero at some time", _both_elements,
-    reason="measured on the runs that resolve the panel-satellite contact (4 x 2 cells "
-           "with 5 x 5 contact points per cell, 8 x 2 cells; and 16 x 4 cells, docs/"
-           "deployment.md, 'The mesh and the deployment's claims'). With the default 3 x 3 "
-           "points per cell the 4 x 2 panels miss the "
-           "satellite face (the measure's last run): panels 1-2 fold down into the triangle "
-           "A-P-B at once, STS keeps it from inverting, and a run without STRS is unchanged "
-           "(row 7.2.1-c-sts). Row 7.2.1-c-s0 gives the paper's s0 read literally"))
+    reason="panels 1-2 fold down into the triangle A-P-B at once; STS keeps it from "
+           "inverting and STRS stops panel 1 where it folds onto the satellite face about A "
+           "(docs/deployment.md, 'The panel-satellite contact'). Row 7.2.1-c-s0 gives the "
+           "paper's s0 read literally"))
 
 
 def _strs_needed(both: str, sts_only: str):
