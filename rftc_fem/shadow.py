@@ -83,19 +83,24 @@ def clip(poly: np.ndarray, plane: np.ndarray) -> np.ndarray:
     """
     n, k, d = poly.shape
     f = (poly @ plane[:, :d, None])[..., 0] + plane[:, d:]
-    q, fq = np.roll(poly, -1, axis=1), np.roll(f, -1, axis=1)
     inside = f >= 0.0
+    cuts = np.nonzero(~np.all(inside, axis=1))[0]      # the others pass through unchanged
+    p, f, inside = poly[cuts], f[cuts], inside[cuts]
+    q, fq = np.roll(p, -1, axis=1), np.roll(f, -1, axis=1)
     crossing = inside != (fq >= 0.0)
     w = np.where(crossing, f / np.where(crossing, f - fq, 1.0), 0.0)
-    cut = poly + w[..., None] * (q - poly)
+    cut = p + w[..., None] * (q - p)
     # per edge: its start if inside (else the entry point), then the exit point
-    out = np.stack([np.where(inside[..., None], poly, cut), cut], axis=2).reshape(n, 2 * k, d)
-    valid = np.stack([inside | crossing, inside & crossing], axis=2).reshape(n, 2 * k)
-    count = valid.sum(axis=1)
+    out = np.stack([np.where(inside[..., None], p, cut), cut], axis=2).reshape(-1, 2 * k, d)
+    valid = np.stack([inside | crossing, inside & crossing], axis=2).reshape(-1, 2 * k)
+    count = np.full(n, k)
+    count[cuts] = valid.sum(axis=1)
     kmax = max(int(count.max(initial=0)), 1)
     r, c = np.nonzero(valid)
-    res = np.zeros((n, kmax, d))
-    res[r, np.cumsum(valid, axis=1)[r, c] - 1] = out[r, c]
+    res = np.zeros((n, max(kmax, k), d))
+    res[:, :k] = poly
+    res[cuts] = 0.0
+    res[cuts[r], np.cumsum(valid, axis=1)[r, c] - 1] = out[r, c]
     last = np.minimum(np.arange(kmax)[None], np.maximum(count - 1, 0)[:, None])
     return res[np.arange(n)[:, None], last]
 
