@@ -26,7 +26,7 @@
 # from the probe histories (rftc_fem/analysis.py: growth rates with their fit error, cycle
 # amplitudes and means, crossing times), and the verdict: "reproduced", "not reproduced"
 # (with the reason found) or "not testable" (the paper gives nothing to compare with, e.g.
-# its ABAQUS curves).
+# its ABAQUS curves, or our runs' error bar is larger than the difference tested).
 from __future__ import annotations
 
 import ast
@@ -914,29 +914,37 @@ def _panel_stresses(h: "Histories") -> Outcome:
     # each panel's nodes off its two hinge lines (the panels' reference x spans one length)
     ends = [np.isclose(X[:, 0], X[node_plate == p, 0].min()) |
             np.isclose(X[:, 0], X[node_plate == p, 0].max()) for p in (1, 2, 3, 4)]
-    rows, ok, on_hinge = [], True, 0
+    rows, held, largest, on_hinge = [], [], [], 0
     for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
         k = int(np.argmin(np.abs(times - t_paper)))
         per = [float(vm[k, node_plate == p].max()) for p in (1, 2, 3, 4)]
         off = [float(vm[k, (node_plate == p) & ~e].max()) for p, e in zip((1, 2, 3, 4), ends)]
         on_hinge += sum(a > b for a, b in zip(per, off))
+        largest.append(max(per))
         inner, outer = max(per[0], per[1]), max(per[2], per[3])
         if t_paper <= 60.0:
-            ok &= inner > outer
+            held.append(inner > outer)
         elif t_paper <= 120.0:
-            ok &= outer > inner
+            held.append(outer > inner)
         else:
-            ok &= max(per) / max(min(per), 1e-300) < 1.5
+            held.append(max(per) / max(min(per), 1e-300) < 1.5)
         rows.append(f"t = {times[k]:.3g} s: " + "/".join(f"{v:.3g}" for v in per)
                     + " (off the hinge lines " + "/".join(f"{v:.3g}" for v in off) + ")")
     _, _, tc, cold = von_mises("s72_no_thermal")
+    strs = [h.summary(r)["strs_max_force"] for r in ("s72_basic", "s72_no_thermal")]
     peak_cold = max(float(cold[int(np.argmin(np.abs(tc - tp)))].max())
                     for tp in (30.0, 60.0, 90.0, 120.0, 200.0))
+    as_paper = [f"{times[int(np.argmin(np.abs(times - tp)))]:.3g} s"
+                for tp, ok in zip((30.0, 60.0, 90.0, 120.0, 200.0), held) if ok]
     return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows)
-                   + f"; the panel's maximum lies on a hinge line in {on_hinge} of "
+                   + f"; the paper's ranking holds at {', '.join(as_paper) or 'none'} of these "
+                   f"times; the panel's maximum lies on a hinge line in {on_hinge} of "
                    f"{4 * len(rows)} cases; without heat (s72_no_thermal) the largest at these "
-                   f"times is {peak_cold:.3g} Pa; " + _held_root(h, X, node_plate, times, vm),
-                   verdict(ok))
+                   f"times is {peak_cold:.3g} Pa, {min(largest) / peak_cold:.2g}x or more below "
+                   f"the largest with heat at each, with a peak STRS force of {strs[1]:.3g} N "
+                   f"against {strs[0]:.3g} N with heat; "
+                   + _held_root(h, X, node_plate, times, vm),
+                   verdict(all(held)))
 
 
 def _held_root(h: "Histories", X: np.ndarray, node_plate: np.ndarray, times: np.ndarray,
@@ -953,8 +961,9 @@ def _held_root(h: "Histories", X: np.ndarray, node_plate: np.ndarray, times: np.
     for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
         k = int(np.argmin(np.abs(times - t_paper)))
         means = "/".join(f"{T0[k, node_plate == p].mean():.3g}" for p in (1, 2, 3, 4))
-        parts.append(f"{times[k]:.3g} s: {vm[k, root].max():.3g} against "
-                     f"{held * abs(T0[k, root].mean()):.3g} (T0 of panels 1/2/3/4 {means} K)")
+        stress, bound = float(vm[k, root].max()), held * abs(T0[k, root].mean())
+        parts.append(f"{times[k]:.3g} s: {stress:.3g} against {bound:.3g} (x{stress / bound:.2g}; "
+                     f"T0 of panels 1/2/3/4 {means} K)")
     return (f"panel 1 on its {int(root.sum())} nodes at the satellite hinge, largest von Mises "
             "against E alpha |T0| of their mean T0 (Pa): " + "; ".join(parts))
 
@@ -966,17 +975,17 @@ CLAIMS.append(Claim(
     "panels is relatively balanced", "largest von Mises stress (either face) of each panel "
     "in fields.xdmf at the output time nearest to 30, 60, 90, 120, 200 s: (1, 2) > (3, 4), then "
     "(3, 4) > (1, 2), then max/min over the panels < 1.5", _panel_stresses,
-    reason="the stresses are thermal: without heat the largest stress at these times is "
-           "below every panel's maximum with heat (the measure), so neither the drive nor "
-           "contact sets the ranking; at 30 and 60 s no contact is active (row 7.2-d-contact). "
-           "Panel 1, hinged to the satellite at A, carries the largest thermal stress at every "
-           "time, and off the hinge lines the ranking is the same. Its maximum lies on the "
-           "satellite hinge and follows E alpha |T0| of those nodes by a nearly constant "
-           "factor from 90 s on (the measure): that hinge fixes the along-edge slope r_y in "
-           "the satellite's frame and so holds the panel's expansion along the hinge line, "
-           "which the hinges between panels, moving with both panels, do not. At 90 and "
-           "120 s panels 3 and 4 are colder than panels 1 and 2 (the panels' T0 in the "
-           "measure), so in this model they carry less thermal stress, not more"))
+    reason="the stresses are thermal: without heat, with the same drive and a stronger "
+           "panel-satellite contact, the largest stress at these times is far below the "
+           "largest with heat (the measure), so contact does not set the ranking where it "
+           "holds (the measure). It fails at one place, panel 1's hinge to the satellite at A. "
+           "Panel 1's maximum lies there and follows E alpha |T0| of those nodes by a nearly "
+           "constant factor from 90 s on (the measure): that hinge fixes the along-edge slope "
+           "r_y in the satellite's frame and so holds the panel's expansion along the hinge "
+           "line, which the hinges between panels, moving with both panels, do not. As panel "
+           "1 warms after 90 s (the panels' T0 in the measure) that held stress grows, and from "
+           "120 s on panel 1 carries more than any other panel, off the hinge lines too, while "
+           "the others, free to expand, relax: the four are not balanced after deployment"))
 
 
 def _contact_window(run: str):
@@ -985,10 +994,13 @@ def _contact_window(run: str):
         active = (d["sts.active"] > 0) | (d["strs.active"] > 0 if "strs.active" in d else False)
         if not active.any():
             return Outcome("no contact point is ever active", verdict(False))
-        t = d["t"][active]
-        at = [bool(np.interp(tp, d["t"], active.astype(float)) > 0) for tp in (30.0, 60.0)]
-        return Outcome(f"contact active from {t[0]:.3g} s to {t[-1]:.3g} s; at 30 s: {at[0]}, "
-                       f"at 60 s: {at[1]}", verdict(at[0] and at[1]))
+        t, on = d["t"], active.astype(int)
+        starts = np.flatnonzero(np.diff(on, prepend=0) > 0)
+        ends = np.flatnonzero(np.diff(on, append=0) < 0)
+        spans = ", ".join(f"{t[a]:.3g}-{t[b]:.3g}" for a, b in zip(starts, ends))
+        at = [bool(np.interp(tp, t, on.astype(float)) > 0) for tp in (30.0, 60.0)]
+        return Outcome(f"contact active over {spans} s; at 30 s: {at[0]}, at 60 s: {at[1]}",
+                       verdict(at[0] and at[1]))
     return evaluate
 
 
@@ -996,8 +1008,10 @@ CLAIMS.append(Claim(
     "7.2-d-contact", "Sec. 7.2, Fig. 21", "(the stresses of panels 1 and 2 at 30 s and 60 s "
     "are due to contact)", "times at which any contact point (STS or STRS) is active; "
     "contact at both 30 s and 60 s", _contact_window("s72_basic"),
-    reason="contact is active only in the window measured here, so it cannot cause the "
-           "stresses at 30 and 60 s"))
+    reason="panel 1 rests on the satellite face at 30 s and has lifted off it for a few "
+           "seconds at 60 s (the spans in the measure; the short early spans are the "
+           "panel-panel contact). Where contact acts it does not make the stresses: the run "
+           "without heat, whose contact is stronger, has far less stress (row 7.2-d)"))
 
 
 def _both_elements(h: "Histories") -> Outcome:
@@ -1033,10 +1047,17 @@ def _strs_needed(both: str, sts_only: str):
                  for c in ("P.x", "B.x"))
         mins = [float(np.min(b[c])) for c in ("B.x", "P.x")]
         sts = float(np.max(a["sts.force"]))
+        apart = np.maximum(*(np.abs(np.interp(b["t"], a["t"], a[c]) - b[c])
+                             for c in ("P.x", "B.x")))
+        first = f"{b['t'][np.argmax(apart > 1e-3)]:.3g} s" if (apart > 1e-3).any() else "never"
+        strs = a["strs.active"] > 0
+        acts = (f"STRS acts from {a['t'][strs][0]:.3g} s, at most "
+                f"{h.summary(both)['strs_max_penetration'] * 1e3:.2g} mm deep"
+                if strs.any() else "STRS never acts")
         return Outcome(f"STS only: min x_B {mins[0]:.4g} m, min x_P {mins[1]:.4g} m; largest "
                        f"change of x_P, x_B from the run with both over 0-{b['t'][-1]:.3g} s: "
-                       f"{dx:.2g} m; peak STS force with both {sts:.3g} N",
-                       verdict(min(mins) < 0.99 and sts > 0))
+                       f"{dx:.2g} m, above 1 mm from {first}; with both, {acts}; peak STS "
+                       f"force with both {sts:.3g} N", verdict(min(mins) < 0.99 and sts > 0))
     return evaluate
 
 
@@ -1045,8 +1066,11 @@ CLAIMS.append(Claim(
     "penetrate the satellite)", "the run with STS only (`--strs off`, 60 s) against the "
     "default: min x_B, x_P < 0.99 m without STRS, and STS active with both",
     _strs_needed("s72_basic", "s72_sts_only"),
-    reason="with the default 3 x 3 contact points per cell nothing approaches the satellite "
-           "(see 7.2.1-c: with the contact resolved, STRS does act)"))
+    reason="without STRS, B and P stay outside the satellite (the measure): what STRS stops "
+           "is panel 1's face in the strip of about 2 cm along its hinge A, millimetres deep "
+           "(the measure; docs/deployment.md, 'The panel-satellite contact'), which B and P do "
+           "not show. STRS still shapes the deployment: the run without it departs from the "
+           "default as soon as STRS first acts (the measure)"))
 CLAIMS.append(Claim(
     "7.2.1-c-s0", "Sec. 7.2.1, Fig. 23, Eq. (55)'s s0 read literally", "(the same, with panel 1 "
     "stowed against the satellite face; `--stowed face_desc`, 60 s)", "as 7.2.1-c-sts, on the "
@@ -1100,8 +1124,12 @@ def _expansion(h: "Histories") -> Outcome:
     u0, v0 = tail_mean("s72_no_thermal", "P.u").value, tail_mean("s72_no_thermal", "P.v").value
     ok = (u.value - u.error > 0 and v.value - v.error > 0 and abs(u0) < 0.1 * abs(u.value)
           and abs(v0) < 0.1 * abs(v.value))
+    _, node_plate, _, T0 = h.fields("s72_basic", "T0")
+    free = TABLE1["alpha"] * float(T0[-1, node_plate == 1].mean()) * \
+        h.summary("s72_basic")["panel_length"]
     return Outcome(f"mean over the last 50 s, thermal: u {u} m, v {v} m ({AFTER_DRIVE_ERROR}); "
-                   f"no thermal: u {u0:.3g} m, v {v0:.3g} m", verdict(ok))
+                   f"no thermal: u {u0:.3g} m, v {v0:.3g} m; panel 1's free expansion "
+                   f"alpha T0 L^P at the end: {free:.3g} m", verdict(ok))
 
 
 CLAIMS.append(Claim(
@@ -1112,7 +1140,11 @@ CLAIMS.append(Claim(
     reason="v: P sits at mid-width, on the scene's plane of symmetry y = w/2 (geometry, "
            "hinges, drive and the sun along -z are all symmetric in y), so v_P = 0 up to "
            "round-off with and without heat (the measure); the paper's v must be at another "
-           "point. u behaves as the paper says (the measure)"))
+           "point. u: after the drive's end both ends of the chain are held (D at the straight "
+           "chain's length; docs/deployment.md, 'The deployed array is held at a dead point'), "
+           "so the panels' expansion compresses the chain and bends it (claim 7.2.2-b) instead "
+           "of moving P along x: the mean u_P with heat is a small fraction of panel 1's free "
+           "expansion, of the size of its error and of the mean without heat (the measure)"))
 
 
 def _after_deployment_amplitude(h: "Histories") -> Outcome:
@@ -1149,24 +1181,31 @@ def _drive_amplitude(h: "Histories") -> Outcome:
     cold = peak(*window(*h.xy("s72_no_thermal", "P.vx"), ends["basic"], None))
     ok = amps["slow"].exceeds(amps["basic"].value + 2 * amps["basic"].error) and \
         amps["basic"].exceeds(amps["fast"].value + 2 * amps["fast"].error)
+    against = amps["basic"].exceeds(amps["slow"].value + 2 * amps["slow"].error) or \
+        amps["fast"].exceeds(amps["basic"].value + 2 * amps["basic"].error)
+    decided = (verdict(ok), "") if ok or against else (
+        "not testable", "the basic drive's twins differ by more than the ranking tested")
     return Outcome("max|v_x at P| after the drive stops: " + ", ".join(
         f"{k} {v}" for k, v in amps.items()) + f" m/s ({AFTER_DRIVE_ERROR} of the basic "
         f"drive, its relative error {rel:.2g} carried to the others; basic without heat "
         f"{cold}), reached " + ", ".join(f"{when[k]:.2g}" for k in ends) + " s after the "
         "stop; T1_P at the stop " + ", ".join(f"{T1[k]:.4g}" for k in ends) + " K/m",
-        verdict(ok))
+        *decided)
 
 
 CLAIMS.append(Claim(
     "7.2.3-a", "Sec. 7.2.3, Fig. 28", "the thermal stress increases with decreasing drive speed, "
     "resulting in a greater amplitude of oscillation, especially when the plates are fully "
     "deployed", "max |v_x at P| after the drive stops: slow > basic > fast", _drive_amplitude,
-    reason="the largest |v_x| comes within seconds of the stop in each run (the measure "
-           "gives when): it is the transient of the stop, and it grows with the drive's "
-           "speed; the thermal load at the stop is the same for the three drives (T1_P at the "
-           "stop, in the measure, within 1 %), so a slower drive does not add thermal stress "
-           "here. The panels' thermal bending amplifies the stop's transient (the basic drive "
-           "without heat, in the measure)"))
+    reason="the largest |v_x| comes within a second of the stop in each run (the measure "
+           "gives when): it is the transient of the stop, which comes at the held array's dead "
+           "point, where the motion after the drive's end follows round-off-sized changes "
+           "(docs/deployment.md, 'The deployed array is held at a dead point'). The basic "
+           "drive's half-step run and IEEE-order twin differ from it by more than the "
+           "differences tested (the measure's relative error), so the ranking is not decided "
+           "by this model. The thermal load at the stop is the same for the three drives "
+           "(T1_P at the stop, in the measure, within 1 %), so a slower drive does not add "
+           "thermal stress here"))
 
 
 # ## Running, drawing, checking
