@@ -8,12 +8,12 @@
 f_Ta) of every slave point, ``restore()`` drops the step's trial state.
 
 Slave points are the Gauss points (``points_per_axis``² per cell, or a pair's own ``points``)
-of the slave plate's cells owned by this rank. The master of an STS pair is a plate whose whole configuration is
-gathered on every rank (allgather) so the closest point may lie in any cell; the master of an
-STRS pair is a ``RigidSurface`` (planar faces fixed in a rigid body's frame). Only the
-(slave point, master cell) pairs within the step's motion of each other are projected and
-coupled in the matrix pattern; each state is evaluated once (residual, then Jacobian, then
-commit). The pointwise law is ``forms.contact``. See docs/contact.md.
+of the slave plate's cells owned by this rank. The master of an STS pair is a plate whose
+whole configuration is gathered on every rank (allgather) so the closest point may lie in
+any cell; the master of an STRS pair is a ``RigidSurface`` (planar faces fixed in a rigid
+body's frame). Only the (slave point, master cell) pairs within the step's motion of each
+other are projected and coupled in the matrix pattern; each state is evaluated once
+(residual, then Jacobian, then commit). The pointwise law is ``forms.contact``. See docs/contact.md.
 """
 from __future__ import annotations
 

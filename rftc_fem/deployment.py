@@ -151,7 +151,7 @@ def _contact(geo: ArrayGeometry, panels: list[Plate], sat_term: RigidBodyTerm,
                                  exclude=lambda X: X[:, 0] < band))
     surface = RigidSurface.box(sat_term, half_sizes=(1.0, 1.0, 1.0))
     if settings.strs:
-        # panel 1 meets the face where it folds toward it about A, within (h/2) tan(phi) of
+        # panel 1 meets the face where it folds toward it about A, within (h/2)/cos(phi) of
         # the hinge line (phi: its angle to the face normal); 3 x 3 points per cell lie
         # beyond that strip, 5 x 5 sample it (docs/deployment.md)
         pairs += [ContactPair(p.name, surface.name, law, points=settings.strs_points)

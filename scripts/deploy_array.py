@@ -96,7 +96,8 @@ def main(args: argparse.Namespace) -> dict:
                      coupling=args.coupling)
     law = ContactLaw(eps_n=args.eps_n, eps_t=args.eps_t, mu_s=args.mu_s,
                      mu_d=args.mu_s if args.mu_d is None else args.mu_d)
-    contact = ContactSettings(law, points=args.contact_points, strs_points=args.strs_points, hinge_band=args.hinge_band,
+    contact = ContactSettings(law, points=args.contact_points, strs_points=args.strs_points,
+                              hinge_band=args.hinge_band,
                               strs=args.strs == "on") if args.contact == "on" else None
     scene = deployment(comm, plate_mat, heat, geo, contact, nx=args.nx, ny=args.ny,
                        drive_name=args.drive,

@@ -914,7 +914,7 @@ def _panel_stresses(h: "Histories") -> Outcome:
     # each panel's nodes off its two hinge lines (the panels' reference x spans one length)
     ends = [np.isclose(X[:, 0], X[node_plate == p, 0].min()) |
             np.isclose(X[:, 0], X[node_plate == p, 0].max()) for p in (1, 2, 3, 4)]
-    rows, held, largest, on_hinge = [], [], [], 0
+    rows, held, as_paper, largest, on_hinge = [], [], [], [], 0
     for t_paper in (30.0, 60.0, 90.0, 120.0, 200.0):
         k = int(np.argmin(np.abs(times - t_paper)))
         per = [float(vm[k, node_plate == p].max()) for p in (1, 2, 3, 4)]
@@ -928,14 +928,14 @@ def _panel_stresses(h: "Histories") -> Outcome:
             held.append(outer > inner)
         else:
             held.append(max(per) / max(min(per), 1e-300) < 1.5)
+        if held[-1]:
+            as_paper.append(f"{times[k]:.3g} s")
         rows.append(f"t = {times[k]:.3g} s: " + "/".join(f"{v:.3g}" for v in per)
                     + " (off the hinge lines " + "/".join(f"{v:.3g}" for v in off) + ")")
     _, _, tc, cold = von_mises("s72_no_thermal")
     strs = [h.summary(r)["strs_max_force"] for r in ("s72_basic", "s72_no_thermal")]
     peak_cold = max(float(cold[int(np.argmin(np.abs(tc - tp)))].max())
                     for tp in (30.0, 60.0, 90.0, 120.0, 200.0))
-    as_paper = [f"{times[int(np.argmin(np.abs(times - tp)))]:.3g} s"
-                for tp, ok in zip((30.0, 60.0, 90.0, 120.0, 200.0), held) if ok]
     return Outcome("max von Mises of panels 1/2/3/4 (Pa): " + "; ".join(rows)
                    + f"; the paper's ranking holds at {', '.join(as_paper) or 'none'} of these "
                    f"times; the panel's maximum lies on a hinge line in {on_hinge} of "
@@ -1043,13 +1043,12 @@ def _strs_needed(both: str, sts_only: str):
     def evaluate(h: "Histories") -> Outcome:
         a, b = h[both], h[sts_only]
         n = int(np.searchsorted(a["t"], b["t"][-1], side="right"))
-        dx = max(float(np.max(np.abs(np.interp(a["t"][:n], b["t"], b[c]) - a[c][:n])))
-                 for c in ("P.x", "B.x"))
+        apart = np.maximum(*(np.abs(np.interp(a["t"][:n], b["t"], b[c]) - a[c][:n])
+                             for c in ("P.x", "B.x")))
+        dx = float(apart.max())
         mins = [float(np.min(b[c])) for c in ("B.x", "P.x")]
         sts = float(np.max(a["sts.force"]))
-        apart = np.maximum(*(np.abs(np.interp(b["t"], a["t"], a[c]) - b[c])
-                             for c in ("P.x", "B.x")))
-        first = f"{b['t'][np.argmax(apart > 1e-3)]:.3g} s" if (apart > 1e-3).any() else "never"
+        first = f"{a['t'][np.argmax(apart > 1e-3)]:.3g} s" if (apart > 1e-3).any() else "never"
         strs = a["strs.active"] > 0
         acts = (f"STRS acts from {a['t'][strs][0]:.3g} s, at most "
                 f"{h.summary(both)['strs_max_penetration'] * 1e3:.2g} mm deep"
